@@ -1,0 +1,1 @@
+"""Scoring: matching, per-axis errors, CLEAR/Identity/HOTA, occlusion recovery."""

@@ -1,0 +1,1 @@
+"""Tracker plug-ins: the paper's reference tracker and baselines."""
