@@ -1,0 +1,163 @@
+"""The ``mhbench`` command line: thin commands over the library.
+
+Heavy imports (pydantic models, pandas, cv2, bpy) happen inside the commands,
+so ``mhbench --help`` stays fast. Every deliberate error is an `MhbenchError`
+and reaches the user as one message with exit status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from mhbench.errors import MhbenchError
+
+__all__ = ["app", "main"]
+
+app = typer.Typer(
+    name="mhbench",
+    help="Benchmark and dataset generation for multi-camera 3D multiple-human tracking.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+)
+scenarios_app = typer.Typer(
+    help="List the built-in scenarios, or show one.",
+    invoke_without_command=True,
+    rich_markup_mode=None,
+)
+app.add_typer(scenarios_app, name="scenarios")
+
+
+def _version(value: bool) -> None:
+    if value:
+        from mhbench import __version__
+
+        typer.echo(f"mhbench {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: Annotated[
+        bool, typer.Option("--version", callback=_version, is_eager=True, help="Print the version.")
+    ] = False,
+) -> None:
+    """Benchmark and dataset generation for multi-camera 3D multiple-human tracking."""
+
+
+@app.command()
+def validate(
+    scenarios: Annotated[
+        list[str], typer.Argument(help="Scenario files or built-in scenario names.")
+    ],
+) -> None:
+    """Check scenario files; print every problem with file:line:column. Exit 2 if any."""
+    from mhbench.scenario import load_scenarios, resolve_scenario
+
+    failed: list[str] = []
+    for ref in scenarios:
+        try:
+            loaded = load_scenarios(resolve_scenario(ref))
+        except MhbenchError as exc:
+            failed.append(str(exc))
+            continue
+        for ls in loaded:
+            s = ls.scenario
+            typer.echo(
+                f"ok: {ref}: {s.name} ({s.n_frames} frames at {s.fps:g} fps, "
+                f"{len(s.cameras)} cameras, {len(s.humans)} humans)"
+            )
+    if failed:
+        raise MhbenchError("\n\n".join(failed))
+
+
+@app.command()
+def schema(
+    output: Annotated[
+        Path | None, typer.Option("-o", "--output", help="Write to this file instead of stdout.")
+    ] = None,
+) -> None:
+    """Print the JSON Schema of scenario files (for editor validation)."""
+    import json
+
+    from mhbench.scenario import scenario_json_schema
+
+    text = json.dumps(scenario_json_schema(), indent=2, sort_keys=True) + "\n"
+    if output is None:
+        typer.echo(text, nl=False)
+    else:
+        from mhbench.dataset.atomic import atomic_write_bytes
+
+        atomic_write_bytes(output, text.encode())
+
+
+@scenarios_app.callback()
+def _scenarios(ctx: typer.Context) -> None:
+    """List the built-in scenarios when no subcommand is given."""
+    if ctx.invoked_subcommand is not None:
+        return
+    from mhbench.scenario import builtin_names, builtin_summary
+
+    names = builtin_names()
+    width = max(len(n) for n in names)
+    for name in names:
+        typer.echo(f"{name:<{width}}  {builtin_summary(name)}")
+
+
+@scenarios_app.command("show")
+def scenarios_show(
+    name: Annotated[str, typer.Argument(help="Built-in scenario name.")],
+    resolved: Annotated[
+        bool, typer.Option("--resolved", help="Print every field with its default filled in.")
+    ] = False,
+) -> None:
+    """Print a built-in scenario file (copy it to start your own)."""
+    from mhbench.scenario import builtin_path, load_scenario
+
+    path = builtin_path(name)
+    if not resolved:
+        typer.echo(path.read_text(encoding="utf-8"), nl=False)
+        return
+    from mhbench.scenario import scenario_to_yaml
+
+    typer.echo(scenario_to_yaml(load_scenario(path).scenario), nl=False)
+
+
+@app.command()
+def verify(
+    dataset: Annotated[Path, typer.Argument(help="Dataset folder.")],
+) -> None:
+    """Check a dataset against its manifest and format; report every problem. Exit 2 if any."""
+    from mhbench.dataset import verify_dataset
+
+    report = verify_dataset(dataset)
+    if report.ok:
+        typer.echo(f"ok: {dataset}")
+        return
+    lines = [f"{dataset}: {len(report.problems)} problem(s):"]
+    lines += [f"  {p.path}: {p.message}" for p in report.problems]
+    raise MhbenchError("\n".join(lines))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``mhbench`` console script; returns the exit status."""
+    try:
+        app(args=argv, prog_name="mhbench")  # standalone: usage errors exit 2 by themselves
+    except MhbenchError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        return 2
+    except KeyboardInterrupt:
+        typer.echo("interrupted", err=True)
+        return 130
+    except SystemExit as exc:
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,58 @@
+"""Shared building blocks of the scenario models: strict base model, vectors, colours."""
+
+from __future__ import annotations
+
+import re
+from typing import Annotated
+
+from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field
+
+__all__ = [
+    "Color",
+    "Model",
+    "NonNegative",
+    "Positive",
+    "Seconds",
+    "Vec2",
+    "Vec3",
+]
+
+
+class Model(BaseModel):
+    """Base of every scenario model: unknown keys are errors, values are frozen."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+
+def _finite(v: float) -> float:
+    if v != v or v in (float("inf"), float("-inf")):
+        raise ValueError("expected a finite number")
+    return v
+
+
+Finite = Annotated[float, AfterValidator(_finite)]
+Vec2 = tuple[Finite, Finite]
+"""(x, y) on the floor, metres, world frame."""
+Vec3 = tuple[Finite, Finite, Finite]
+"""(x, y, z), metres, world frame (z up, floor at z = 0)."""
+Positive = Annotated[float, Field(gt=0), AfterValidator(_finite)]
+NonNegative = Annotated[float, Field(ge=0), AfterValidator(_finite)]
+Seconds = Annotated[float, Field(ge=0), AfterValidator(_finite)]
+
+_HEX = re.compile(r"^#?([0-9a-fA-F]{6})$")
+
+
+def _parse_color(value: object) -> object:
+    """Accept ``#rrggbb`` (sRGB hex) as well as an ``[r, g, b]`` triple in 0..1."""
+    if isinstance(value, str):
+        m = _HEX.match(value.strip())
+        if not m:
+            raise ValueError("expected a colour as '#rrggbb' or [r, g, b] with values in 0..1")
+        h = m.group(1)
+        return tuple(int(h[i : i + 2], 16) / 255.0 for i in (0, 2, 4))
+    return value
+
+
+Unit = Annotated[float, Field(ge=0, le=1)]
+Color = Annotated[tuple[Unit, Unit, Unit], BeforeValidator(_parse_color)]
+"""sRGB colour, each channel in 0..1 (or ``'#rrggbb'`` in the file)."""

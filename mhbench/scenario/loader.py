@@ -1,0 +1,289 @@
+"""Load, expand and validate scenario files; every problem is reported at once."""
+
+from __future__ import annotations
+
+import copy
+import itertools
+import re
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from pydantic import ValidationError
+
+from mhbench.camera import Camera
+from mhbench.errors import UserInputError
+from mhbench.scenario.cameras import CameraFromFile, DefinedCamera, MatrixExtrinsics, PinholeIntrinsics
+from mhbench.scenario.diagnostics import Diagnostic, from_validation_error
+from mhbench.scenario.model import Scenario, Sweep
+from mhbench.scenario.rules import check_files, check_scenario
+from mhbench.scenario.yaml_source import YamlSource, parse_yaml
+
+__all__ = ["LoadedScenario", "ScenarioError", "load_scenario", "load_scenarios"]
+
+
+class ScenarioError(UserInputError):
+    """A scenario file failed validation; ``problems`` holds one paragraph per problem."""
+
+    def __init__(self, file: Path, problems: list[str]) -> None:
+        self.file = file
+        self.problems = problems
+        n = len(problems)
+        head = f"{file}: {n} problem{'s' if n > 1 else ''} in this scenario:"
+        super().__init__("\n\n".join([head, *problems]))
+
+
+@dataclass(frozen=True)
+class LoadedScenario:
+    """A validated scenario and where it came from.
+
+    ``base_dir`` is the folder relative paths (textures, calibration files)
+    resolve against; ``variant`` holds the sweep values that made it.
+    """
+
+    scenario: Scenario
+    source: Path
+    base_dir: Path
+    variant: dict[str, Any] = field(default_factory=dict)
+
+    def cameras(self) -> list[Camera]:
+        """The exact camera models, calibration files read, in scenario order."""
+        return [
+            c.build(self.base_dir) if isinstance(c, CameraFromFile) else c.build()
+            for c in self.scenario.cameras
+        ]
+
+    def self_contained(self) -> Scenario:
+        """The scenario with ``from_file`` cameras replaced by their K, dist, R and t.
+
+        This is what a dataset's ``scenario.yaml`` holds: it reads without the
+        calibration files. (Textures are referenced by path, relative to the
+        original scenario's folder.)
+        """
+        specs = [
+            c if isinstance(c, DefinedCamera) else _defined(cam)
+            for c, cam in zip(self.scenario.cameras, self.cameras(), strict=True)
+        ]
+        return self.scenario.model_copy(update={"cameras": specs})
+
+
+def _defined(cam: Camera) -> DefinedCamera:
+    return DefinedCamera(
+        name=cam.name,
+        resolution=(cam.width, cam.height),
+        intrinsics=PinholeIntrinsics(fx=cam.fx, fy=cam.fy, cx=cam.cx, cy=cam.cy),
+        distortion=[float(v) for v in cam.dist],
+        extrinsics=MatrixExtrinsics(R=cam.R.tolist(), t=cam.t.tolist()),
+    )
+
+
+def _parse_grid_path(path: str) -> list[str | int | None]:
+    """``'lights[*].power_w'`` -> ``['lights', None, 'power_w']`` (None = every item)."""
+    parts: list[str | int | None] = []
+    for token in path.split("."):
+        m = re.fullmatch(r"([A-Za-z_][A-Za-z0-9_]*)((?:\[(?:\d+|\*)\])*)", token)
+        if not m:
+            raise ValueError(f"{path!r} is not a field path like 'render.samples' or 'lights[*].power_w'")
+        parts.append(m.group(1))
+        parts.extend(None if i == "*" else int(i) for i in re.findall(r"\[(\d+|\*)\]", m.group(2)))
+    return parts
+
+
+def _assign(node: Any, parts: list[str | int | None], value: Any, path: str) -> None:
+    head, rest = parts[0], parts[1:]
+    if head is None or isinstance(head, int):
+        if not isinstance(node, list):
+            raise ValueError(f"{path!r}: an index is used on something that is not a list")
+        targets = node if head is None else [node[head]] if head < len(node) else None
+        if targets is None:
+            raise ValueError(f"{path!r}: index {head} is out of range (the list has {len(node)} items)")
+        if not rest:
+            raise ValueError(f"{path!r}: a path must end in a field name")
+        for item in targets:
+            _assign(item, rest, value, path)
+        return
+    if not isinstance(node, dict):
+        raise ValueError(f"{path!r}: {head!r} is set on something that is not a mapping")
+    if not rest:
+        node[head] = copy.deepcopy(value)
+        return
+    nxt = node.get(head)
+    if nxt is None:
+        if rest[0] is None or isinstance(rest[0], int):
+            raise ValueError(f"{path!r}: {head!r} is not in the scenario, so it has no items")
+        nxt = node[head] = {}
+    _assign(nxt, rest, value, path)
+
+
+def _label(key: str, value: Any) -> str:
+    last = re.sub(r"\[.*?\]", "", key.split(".")[-1])
+    text = re.sub(r"[^A-Za-z0-9.]+", "_", str(value)).strip("_")
+    return f"{last}{text}"
+
+
+def _expand(data: dict[str, Any], sweep: Sweep) -> list[tuple[dict[str, Any], dict[str, Any]]]:
+    """Every (variant data, chosen values) of the sweep's cartesian product."""
+    axes: list[tuple[str, list[Any]]] = []
+    if sweep.n_humans is not None:
+        axes.append(("n_humans", sweep.n_humans))
+    axes.extend(sweep.grid.items())
+    if sweep.seeds is not None:
+        axes.append(("seed", sweep.seeds))
+    base = {k: v for k, v in data.items() if k != "sweep"}
+    out = []
+    for combo in itertools.product(*(values for _, values in axes)):
+        variant = copy.deepcopy(base)
+        chosen = dict(zip((k for k, _ in axes), combo, strict=True))
+        labels = []
+        for key, value in chosen.items():
+            if key == "n_humans":
+                variant["humans"] = list(variant.get("humans", []))[:value]
+                labels.append(f"n{value}")
+            elif key == "seed":
+                variant["seed"] = value
+                labels.append(f"seed{value}")
+            else:
+                _assign(variant, _parse_grid_path(key), value, key)
+                labels.append(_label(key, value))
+        variant["name"] = "-".join([str(base.get("name", "scenario")), *labels])
+        out.append((variant, chosen))
+    return out
+
+
+def _deep_merge(base: Any, override: Any) -> Any:
+    """Mappings merge key by key; anything else (lists included) is replaced."""
+    if isinstance(base, dict) and isinstance(override, dict):
+        out = dict(base)
+        for key, value in override.items():
+            out[key] = _deep_merge(base[key], value) if key in base else value
+        return out
+    return copy.deepcopy(override)
+
+
+def _resolve_base(ref: Any, file: Path, source: YamlSource) -> Path:
+    from mhbench.scenario.catalog import base_path
+
+    pos = source.locate(("extends",))
+    where = f"{file}:{pos.line}:{pos.column}: extends"
+    if not isinstance(ref, str) or not ref:
+        raise ScenarioError(file, [f"{where}: expected the name of a built-in base or scenario, "
+                                   f"or a .yaml file next to this one, got {ref!r}."])
+    if ref.endswith((".yaml", ".yml")):
+        path = (file.parent / ref).resolve()
+        if not path.is_file():
+            raise ScenarioError(file, [f"{where}: file {ref!r} not found (looked for {path})."])
+        return path
+    try:
+        return base_path(ref)
+    except UserInputError as exc:
+        raise ScenarioError(file, [f"{where}: {exc}"]) from None
+
+
+def _with_bases(data: dict[str, Any], file: Path, source: YamlSource, chain: tuple[Path, ...]) -> dict[str, Any]:
+    """``data`` merged over the scenario it ``extends`` (recursively)."""
+    if "extends" not in data:
+        return data
+    base_file = _resolve_base(data["extends"], file, source)
+    if base_file in chain:
+        names = " -> ".join(p.name for p in (*chain, base_file))
+        raise ScenarioError(file, [f"{file}: `extends` forms a cycle ({names})."])
+    base_source = parse_yaml(base_file.read_text(encoding="utf-8"), base_file)
+    if not isinstance(base_source.data, dict):
+        raise ScenarioError(base_file, [f"{base_file}: a base must be a mapping of scenario fields."])
+    base = _with_bases(base_source.data, base_file, base_source, (*chain, base_file))
+    return _deep_merge(base, {k: v for k, v in data.items() if k != "extends"})
+
+
+def _validate(data: Any, source: YamlSource, base_dir: Path) -> tuple[Scenario | None, list[Diagnostic]]:
+    try:
+        scenario = Scenario.model_validate(data)
+    except ValidationError as exc:
+        return None, from_validation_error(exc, data, Scenario)
+    issues = [*check_scenario(scenario), *check_files(scenario, base_dir)]
+    return scenario, [Diagnostic(i.path, i.message) for i in issues]
+
+
+def _sweep_problems(data: dict[str, Any], source: YamlSource) -> tuple[Sweep | None, list[str]]:
+    try:
+        sweep = Sweep.model_validate(data["sweep"])
+    except ValidationError as exc:
+        diags = from_validation_error(exc, data["sweep"], Sweep)
+        return None, [Diagnostic(("sweep", *d.path), d.message).render(source) for d in diags]
+    problems = []
+    n = len(data.get("humans") or [])
+    for i, count in enumerate(sweep.n_humans or []):
+        if count > n:
+            d = Diagnostic(("sweep", "n_humans", i), f"{count} humans asked for, but the file defines {n}")
+            problems.append(d.render(source))
+    for key in sweep.grid:
+        try:
+            _assign(copy.deepcopy(data), _parse_grid_path(key), None, key)
+        except ValueError as exc:
+            problems.append(Diagnostic(("sweep", "grid", key), str(exc)).render(source))
+    return sweep, problems
+
+
+def load_scenarios(path: str | Path, *, text: str | None = None) -> list[LoadedScenario]:
+    """Read a scenario file, expand its ``sweep`` and validate every variant.
+
+    Raises `ScenarioError` listing every problem (``file:line:col: field: what
+    was expected``), or `UserInputError` when the file cannot be read.
+    """
+    file = Path(path)
+    if text is None:
+        try:
+            text = file.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise UserInputError(f"{file}: no such scenario file.") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise UserInputError(f"{file}: cannot read the scenario ({exc}).") from None
+    source = parse_yaml(text, file)
+    data = source.data
+    if not isinstance(data, dict):
+        pos = source.locate(())
+        raise ScenarioError(file, [f"{file}:{pos.line}:{pos.column}: the file must be a mapping of "
+                                   "scenario fields (name, duration_s, cameras, ...)."])
+    base_dir = file.resolve().parent
+    data = _with_bases(data, file, source, (file.resolve(),))
+    variants: list[tuple[dict[str, Any], dict[str, Any]]] = [(data, {})]
+    if data.get("sweep") is not None:
+        sweep, problems = _sweep_problems(data, source)
+        if problems or sweep is None:
+            raise ScenarioError(file, problems)
+        variants = _expand(data, sweep)
+    loaded: list[LoadedScenario] = []
+    problems: list[str] = []
+    for variant, chosen in variants:
+        scenario, diags = _validate(variant, source, base_dir)
+        prefix = ""
+        if chosen:
+            values = ", ".join(f"{k}={v!r}" for k, v in chosen.items())
+            prefix = f"(in the sweep variant {values}) "
+        for d in diags:
+            paragraph = d.render(source)
+            head, _, rest = paragraph.partition(": ")
+            paragraph = f"{head}: {prefix}{rest}" if prefix else paragraph
+            if paragraph not in problems:
+                problems.append(paragraph)
+        if scenario is not None and not diags:
+            loaded.append(LoadedScenario(scenario, file, base_dir, chosen))
+    if problems:
+        raise ScenarioError(file, problems)
+    names = [ls.scenario.name for ls in loaded]
+    dupes = sorted({n for n in names if names.count(n) > 1})
+    if dupes:
+        raise ScenarioError(file, [f"{file}: the sweep makes several scenarios named {', '.join(dupes)}; "
+                                   "give the variants distinct values."])
+    return loaded
+
+
+def load_scenario(path: str | Path, *, text: str | None = None) -> LoadedScenario:
+    """Read and validate a file that holds exactly one scenario (no sweep)."""
+    loaded = load_scenarios(path, text=text)
+    if len(loaded) != 1:
+        raise UserInputError(
+            f"{path}: the sweep expands into {len(loaded)} scenarios; load them with "
+            "load_scenarios()."
+        )
+    return loaded[0]
+

@@ -1,0 +1,61 @@
+"""Render settings and which outputs a dataset carries."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from mhbench.scenario.base import Model, NonNegative
+
+__all__ = ["LightingThresholds", "Outputs", "Render", "SensorNoise"]
+
+
+class SensorNoise(Model):
+    """Per-pixel Gaussian noise added to the 8-bit image (seeded per frame and camera)."""
+
+    sigma: NonNegative = Field(0.0, description="Standard deviation, 8-bit grey levels (0 = off).")
+
+
+class Render(Model):
+    """How frames are rendered. Defaults are the fast 'quick' setting of DESIGN.md."""
+
+    engine: Literal["cycles", "workbench"] = Field(
+        "cycles", description="cycles (path tracing, CPU) or workbench (fast preview)."
+    )
+    samples: int = Field(4, ge=1, le=4096, description="Cycles samples per pixel.")
+    max_bounces: int = Field(0, ge=0, le=32, description="Cycles light bounces (0 = direct only).")
+    denoise: bool = Field(False, description="OpenImageDenoise (about doubles render time).")
+    resolution_scale: float = Field(
+        1.0, gt=0, le=4, description="Scale of every camera's resolution (K scales with it)."
+    )
+    motion_blur: bool = Field(False, description="Cycles motion blur.")
+    shutter: float = Field(0.5, gt=0, le=1, description="Shutter time, in frames, with motion blur.")
+    sensor_noise: SensorNoise = Field(SensorNoise(), description="Added sensor noise.")
+
+
+class LightingThresholds(Model):
+    """Thresholds that label a frame's lighting from its mean V (HSV value, 0..255)."""
+
+    insufficient_below: float = Field(
+        60.0, ge=0, le=255, description="Mean V below this is 'insufficient'."
+    )
+    saturated_above: float = Field(
+        190.0, ge=0, le=255, description="Mean V above this is 'saturated'."
+    )
+
+
+class Outputs(Model):
+    """Which ground truth and extras to write."""
+
+    frames: bool = Field(True, description="Rendered PNG frames per camera.")
+    trajectories: bool = Field(True, description="ground_truth/trajectories.csv.")
+    visibility: bool = Field(True, description="ground_truth/visibility.csv (instance pass).")
+    lighting: bool = Field(True, description="ground_truth/lighting.csv.")
+    events: bool = Field(True, description="ground_truth/events.csv.")
+    background: bool = Field(True, description="Empty-scene plates per camera and light state.")
+    depth: bool = Field(False, description="extras/: depth as OpenEXR, metres.")
+    instance_masks: bool = Field(False, description="extras/: per-pixel target ids (PNG, 16 bit).")
+    lighting_thresholds: LightingThresholds = Field(
+        LightingThresholds(), description="Labels of lighting.csv."
+    )

@@ -1,0 +1,131 @@
+"""The lab: room box, surface materials, furniture and the tracking area."""
+
+from __future__ import annotations
+
+from pathlib import PurePosixPath
+from typing import Annotated, Any, ClassVar, Literal
+
+from pydantic import Field, field_validator, model_validator
+
+from mhbench.scenario.base import Color, Model, Positive, Vec2, Vec3
+
+__all__ = [
+    "CheckerMaterial",
+    "ColorMaterial",
+    "Furniture",
+    "Material",
+    "Room",
+    "TextureMaterial",
+    "TrackingArea",
+]
+
+
+class ColorMaterial(Model):
+    """A plain diffuse surface."""
+
+    type: Literal["color"] = "color"
+    color: Color = Field(description="sRGB colour, 0..1 per channel or '#rrggbb'.")
+    roughness: float = Field(0.8, ge=0, le=1, description="Principled roughness, 0..1.")
+
+
+class CheckerMaterial(Model):
+    """A procedural checkerboard: cheap structure for colour and optical flow."""
+
+    type: Literal["checker"] = "checker"
+    colors: tuple[Color, Color] = Field(
+        ((0.55, 0.55, 0.55), (0.35, 0.35, 0.35)), description="The two square colours."
+    )
+    square_m: Positive = Field(0.5, description="Side of one square, metres.")
+
+
+class TextureMaterial(Model):
+    """An image texture, tiled over the surface."""
+
+    type: Literal["texture"] = "texture"
+    path: str = Field(
+        description="Image file, relative to the scenario file and inside its folder."
+    )
+    tile_m: Positive = Field(1.0, description="Size of one texture tile on the surface, metres.")
+
+    @field_validator("path")
+    @classmethod
+    def _relative(cls, v: str) -> str:
+        p = PurePosixPath(v.replace("\\", "/"))
+        if p.is_absolute() or (len(v) > 1 and v[1] == ":"):
+            raise ValueError("expected a path relative to the scenario file, not an absolute path")
+        if ".." in p.parts:
+            raise ValueError(
+                "the texture path leaves the scenario's folder ('..'); keep textures "
+                "next to the scenario file or below it"
+            )
+        return v
+
+
+Material = Annotated[ColorMaterial | CheckerMaterial | TextureMaterial, Field(discriminator="type")]
+
+
+class Furniture(Model):
+    """A piece of furniture, modelled as a box standing on the floor."""
+
+    type: Literal["table", "shelf", "cabinet", "desk", "box"] = Field(
+        description="Kind of furniture (sets the default size)."
+    )
+    name: str | None = Field(None, description="Unique name; defaults to '<type>-<index>'.")
+    position: Vec2 = Field(description="Floor position of the piece's centre (x, y), metres.")
+    yaw_deg: float = Field(0.0, description="Rotation about the vertical axis, degrees.")
+    size: Vec3 | None = Field(
+        None,
+        description="(width, depth, height), metres; filled in per type: table 1.6x0.8x0.75, "
+        "shelf 1.0x0.4x1.8, cabinet 0.6x0.6x1.2, desk 1.2x0.7x0.75, box 0.5x0.5x0.5.",
+    )
+    material: Material = Field(
+        ColorMaterial(color=(0.45, 0.33, 0.22)), description="Surface material."
+    )
+
+    DEFAULT_SIZES: ClassVar[dict[str, tuple[float, float, float]]] = {
+        "table": (1.6, 0.8, 0.75),
+        "shelf": (1.0, 0.4, 1.8),
+        "cabinet": (0.6, 0.6, 1.2),
+        "desk": (1.2, 0.7, 0.75),
+        "box": (0.5, 0.5, 0.5),
+    }
+
+    @model_validator(mode="before")
+    @classmethod
+    def _default_size(cls, data: Any) -> Any:
+        if isinstance(data, dict) and data.get("size") is None and data.get("type") in cls.DEFAULT_SIZES:
+            return {**data, "size": cls.DEFAULT_SIZES[data["type"]]}
+        return data
+
+
+class Room(Model):
+    """An axis-aligned room centred on the origin: x in [-sx/2, sx/2], y likewise, z in [0, sz]."""
+
+    size: tuple[Positive, Positive, Positive] = Field(
+        (6.0, 6.0, 3.0), description="(x extent, y extent, height), metres."
+    )
+    floor: Material = Field(
+        CheckerMaterial(), description="Floor material (colour, checker or image texture)."
+    )
+    walls: Material = Field(
+        ColorMaterial(color=(0.78, 0.76, 0.72)), description="Wall and ceiling material."
+    )
+    furniture: list[Furniture] = Field(default_factory=list, description="Furniture pieces.")
+
+    def contains(self, p: tuple[float, ...], margin: float = 0.0) -> bool:
+        """Whether a 2D floor point or 3D point lies inside the room (by ``margin`` metres)."""
+        half = (self.size[0] / 2 - margin, self.size[1] / 2 - margin)
+        inside = abs(p[0]) <= half[0] and abs(p[1]) <= half[1]
+        if len(p) == 3:
+            inside = inside and margin <= p[2] <= self.size[2] - margin
+        return inside
+
+
+class TrackingArea(Model):
+    """The floor polygon in which targets are tracked (paper §3, footnote 1)."""
+
+    polygon: list[Vec2] = Field(
+        [(-2.0, -2.0), (2.0, -2.0), (2.0, 2.0), (-2.0, 2.0)],
+        min_length=3,
+        description="Vertices (x, y) in metres, in order (either winding).",
+    )

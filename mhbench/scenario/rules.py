@@ -1,0 +1,325 @@
+"""Cross-field rules: what one field alone cannot check.
+
+Each rule yields `Issue`s with the data path of the offending value, so the
+loader can point at ``file:line:column``. All issues are collected, not just
+the first.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+from collections.abc import Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+from mhbench.errors import UserInputError
+from mhbench.scenario.cameras import CameraFromFile, DefinedCamera
+from mhbench.scenario.humans import PathMotion, Stand, TextureAppearance, Wander
+from mhbench.scenario.lights import Saturate, SwitchOff
+from mhbench.scenario.model import Scenario
+from mhbench.scenario.occluders import MovingBox, RobotArm, StaticBox
+from mhbench.scenario.room import TextureMaterial
+
+__all__ = ["Issue", "check_files", "check_scenario"]
+
+DataPath = tuple[str | int, ...]
+
+
+@dataclass(frozen=True)
+class Issue:
+    """One broken rule: where (data path) and what was expected."""
+
+    path: DataPath
+    message: str
+
+
+def check_scenario(s: Scenario) -> list[Issue]:
+    """Every cross-field rule that needs no file access."""
+    return [
+        *_unique_names(s),
+        *_tracking_area(s),
+        *_cameras(s),
+        *_times(s),
+        *_inside_room(s),
+        *_references(s),
+        *_speeds(s),
+    ]
+
+
+def _fmt(p: tuple[float, ...]) -> str:
+    return "(" + ", ".join(f"{v:g}" for v in p) + ")"
+
+
+def _room_text(s: Scenario) -> str:
+    sx, sy, sz = s.room.size
+    return f"x in [{-sx / 2:g}, {sx / 2:g}], y in [{-sy / 2:g}, {sy / 2:g}], z in [0, {sz:g}] m"
+
+
+def _duplicates(values: list[object], path: DataPath, field: str, what: str) -> Iterator[Issue]:
+    counts = Counter(values)
+    first: dict[object, int] = {}
+    for i, v in enumerate(values):
+        if v is None:
+            continue
+        if counts[v] > 1 and v in first:
+            yield Issue(
+                (*path, i, field),
+                f"duplicate {what} {v!r} (also {path[-1]}[{first[v]}]); expected unique {what}s",
+            )
+        first.setdefault(v, i)
+
+
+def _unique_names(s: Scenario) -> Iterator[Issue]:
+    yield from _duplicates([h.id for h in s.humans], ("humans",), "id", "human id")
+    names = [c.name for c in s.cameras]
+    yield from _duplicates(names, ("cameras",), "name", "camera name")
+    yield from _duplicates([lt.name for lt in s.lights], ("lights",), "name", "light name")
+    yield from _duplicates([o.name for o in s.occluders], ("occluders",), "name", "occluder name")
+    yield from _duplicates(
+        [f.name for f in s.room.furniture], ("room", "furniture"), "name", "furniture name"
+    )
+
+
+def _segments_cross(a, b, c, d) -> bool:  # noqa: ANN001 - 2D points
+    def orient(p, q, r) -> float:  # noqa: ANN001
+        return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
+
+    return (
+        orient(a, b, c) * orient(a, b, d) < 0 and orient(c, d, a) * orient(c, d, b) < 0
+    )
+
+
+def _tracking_area(s: Scenario) -> Iterator[Issue]:
+    poly = s.tracking_area.polygon
+    for i, p in enumerate(poly):
+        if not s.room.contains(p):
+            yield Issue(
+                ("tracking_area", "polygon", i),
+                f"vertex {_fmt(p)} is outside the room; expected {_room_text(s)}",
+            )
+    n = len(poly)
+    area = 0.5 * sum(
+        poly[i][0] * poly[(i + 1) % n][1] - poly[(i + 1) % n][0] * poly[i][1] for i in range(n)
+    )
+    if abs(area) < 1e-6:
+        yield Issue(("tracking_area", "polygon"), "the polygon has no area; expected >= 3 "
+                    "vertices that are not all on one line")
+        return
+    for i in range(n):
+        for j in range(i + 2, n):
+            if i == 0 and j == n - 1:
+                continue
+            if _segments_cross(poly[i], poly[(i + 1) % n], poly[j], poly[(j + 1) % n]):
+                yield Issue(
+                    ("tracking_area", "polygon", j),
+                    f"edge {i}-{i + 1} crosses edge {j}-{(j + 1) % n}; expected a simple "
+                    "polygon with its vertices in order",
+                )
+                return
+
+
+def _cameras(s: Scenario) -> Iterator[Issue]:
+    for i, c in enumerate(s.cameras):
+        if not isinstance(c, DefinedCamera):
+            continue  # checked after reading the file, in check_files
+        w, h = c.resolution
+        cx, cy = c.principal_point()
+        if not (-0.5 <= cx <= w - 0.5):
+            yield Issue(("cameras", i, "intrinsics", "cx"),
+                        f"principal point cx = {cx:g} px is outside the image; expected "
+                        f"-0.5 <= cx <= {w - 0.5:g} for width {w}")
+        if not (-0.5 <= cy <= h - 0.5):
+            yield Issue(("cameras", i, "intrinsics", "cy"),
+                        f"principal point cy = {cy:g} px is outside the image; expected "
+                        f"-0.5 <= cy <= {h - 0.5:g} for height {h}")
+        try:
+            cam = c.build()
+        except ValueError as exc:
+            yield Issue(("cameras", i, "extrinsics"), f"cannot build this camera: {exc}")
+            continue
+        yield from _camera_in_room(s, cam.center, ("cameras", i, "extrinsics"))
+
+
+def _camera_in_room(s: Scenario, center, path: DataPath) -> Iterator[Issue]:  # noqa: ANN001
+    p = tuple(float(v) for v in center)
+    if not s.room.contains(p):
+        yield Issue(path, f"the camera centre {_fmt(p)} is outside the room; expected "
+                    f"{_room_text(s)}")
+
+
+def _times(s: Scenario) -> Iterator[Issue]:
+    d = s.duration_s
+    msg = f"is after the end of the scenario; expected a time within duration_s = {d:g} s"
+    for i, h in enumerate(s.humans):
+        m = h.motion
+        base = ("humans", i, "motion")
+        if m.enter_at_s >= d:
+            yield Issue((*base, "enter_at_s"), f"enter_at_s = {m.enter_at_s:g} s {msg}")
+        if m.exit_at_s is not None and m.exit_at_s > d:
+            yield Issue((*base, "exit_at_s"), f"exit_at_s = {m.exit_at_s:g} s {msg}")
+        if isinstance(m, PathMotion):
+            for j, w in enumerate(m.waypoints):
+                if w.time_s is not None and w.time_s > d:
+                    yield Issue((*base, "waypoints", j, "time_s"), f"time_s = {w.time_s:g} s {msg}")
+                if w.time_s is not None and w.time_s < m.enter_at_s:
+                    yield Issue((*base, "waypoints", j, "time_s"),
+                                f"time_s = {w.time_s:g} s is before enter_at_s = "
+                                f"{m.enter_at_s:g} s; expected waypoints after the entry")
+    for i, light in enumerate(s.lights):
+        for j, e in enumerate(light.schedule):
+            for field in ("time_s", "at_s", "until_s", "start_s", "end_s"):
+                t = getattr(e, field, None)
+                if t is not None and t > d:
+                    yield Issue(("lights", i, "schedule", j, field), f"{field} = {t:g} s {msg}")
+            if isinstance(e, (SwitchOff, Saturate)) and e.until_s is not None and e.until_s <= e.at_s:
+                yield Issue(("lights", i, "schedule", j, "until_s"),
+                            f"until_s = {e.until_s:g} s must be after at_s = {e.at_s:g} s")
+    for i, o in enumerate(s.occluders):
+        keys = o.path if isinstance(o, MovingBox) else o.motion if isinstance(o, RobotArm) else []
+        field = "path" if isinstance(o, MovingBox) else "motion"
+        for j, k in enumerate(keys):
+            if k.time_s > d:
+                yield Issue(("occluders", i, field, j, "time_s"), f"time_s = {k.time_s:g} s {msg}")
+
+
+def _inside_room(s: Scenario) -> Iterator[Issue]:
+    where = _room_text(s)
+    for i, h in enumerate(s.humans):
+        m = h.motion
+        base = ("humans", i, "motion")
+        points: list[tuple[DataPath, tuple[float, float]]] = []
+        if isinstance(m, PathMotion):
+            points = [((*base, "waypoints", j, "position"), w.position)
+                      for j, w in enumerate(m.waypoints)]
+        elif isinstance(m, Stand):
+            points = [((*base, "position"), m.position)]
+        elif isinstance(m, Wander) and m.start is not None:
+            points = [((*base, "start"), m.start)]
+        for path, p in points:
+            if not s.room.contains(p):
+                yield Issue(path, f"floor point {_fmt(p)} is outside the room; expected {where}")
+        if h.body.height_m > s.room.size[2]:
+            yield Issue(("humans", i, "body", "height_m"),
+                        f"height_m = {h.body.height_m:g} m is taller than the room "
+                        f"({s.room.size[2]:g} m)")
+    for i, light in enumerate(s.lights):
+        p = getattr(light, "position", None)
+        if p is not None and not s.room.contains(p):
+            yield Issue(("lights", i, "position"),
+                        f"light position {_fmt(p)} is outside the room; expected {where}")
+    for i, f in enumerate(s.room.furniture):
+        if not s.room.contains(f.position):
+            yield Issue(("room", "furniture", i, "position"),
+                        f"furniture at {_fmt(f.position)} is outside the room; expected {where}")
+    for i, o in enumerate(s.occluders):
+        if isinstance(o, (StaticBox, RobotArm)) and not s.room.contains(o.position):
+            yield Issue(("occluders", i, "position"),
+                        f"occluder at {_fmt(o.position)} is outside the room; expected {where}")
+        if isinstance(o, MovingBox):
+            for j, k in enumerate(o.path):
+                if not s.room.contains(k.position[:2]):
+                    yield Issue(("occluders", i, "path", j, "position"),
+                                f"key position {_fmt(k.position)} is outside the room; "
+                                f"expected {where}")
+
+
+def _references(s: Scenario) -> Iterator[Issue]:
+    ids = {h.id for h in s.humans}
+    listed = ", ".join(str(i) for i in sorted(ids)) or "none"
+    for i, h in enumerate(s.humans):
+        for field, ref in h.references.items():
+            path = ("humans", i, *field.split("."))
+            if ref == h.id:
+                yield Issue(path, f"{field} = {ref} refers to the human itself; expected "
+                            "the id of another human")
+            elif ref not in ids:
+                yield Issue(path, f"{field} = {ref} refers to no human; expected one of the "
+                            f"ids in this scenario: {listed}")
+    by_id = {h.id: h for h in s.humans}
+    for i, h in enumerate(s.humans):
+        seen = [h.id]
+        cur = h
+        while True:
+            nxt = cur.references.get("motion.target", cur.references.get("motion.partner"))
+            if nxt is None or nxt not in by_id or nxt == cur.id:
+                break
+            if nxt in seen:
+                chain = " -> ".join(str(x) for x in [*seen, nxt])
+                yield Issue(("humans", i, "motion", "type"),
+                            f"motion references form a cycle ({chain}); expected at least one "
+                            "human in the chain to move on its own (path, wander or stand)")
+                break
+            seen.append(nxt)
+            cur = by_id[nxt]
+
+
+def _speeds(s: Scenario) -> Iterator[Issue]:
+    vmax = s.limits.max_speed_mps
+    hint = f"expected at most limits.max_speed_mps = {vmax:g} m/s"
+    for i, h in enumerate(s.humans):
+        m = h.motion
+        base = ("humans", i, "motion")
+        speed = getattr(m, "speed_mps", None)
+        if speed is not None and speed > vmax:
+            yield Issue((*base, "speed_mps"), f"speed_mps = {speed:g} m/s is not plausible "
+                        f"for a walking human; {hint}")
+        if not isinstance(m, PathMotion):
+            continue
+        timed = [j for j, w in enumerate(m.waypoints) if w.time_s is not None]
+        for a, b in zip(timed, timed[1:], strict=False):
+            wps = m.waypoints[a : b + 1]
+            length = sum(math.dist(p.position, q.position) for p, q in zip(wps, wps[1:], strict=False))
+            walk_time = wps[-1].time_s - wps[0].time_s - sum(w.pause_s for w in wps[:-1])
+            if walk_time <= 0 or length / walk_time > vmax:
+                v = math.inf if walk_time <= 0 else length / walk_time
+                yield Issue((*base, "waypoints", b, "time_s"),
+                            f"reaching waypoint {b} at {wps[-1].time_s:g} s needs {v:.2f} m/s "
+                            f"over {length:.2f} m from waypoint {a}; {hint}")
+
+
+def _inside_folder(base_dir: Path, rel: str) -> Path | None:
+    path = (base_dir / rel).resolve()
+    try:
+        path.relative_to(base_dir.resolve())
+    except ValueError:
+        return None
+    return path
+
+
+def check_files(s: Scenario, base_dir: Path) -> list[Issue]:
+    """Rules that read files: textures and calibration files exist, inside ``base_dir``."""
+    issues: list[Issue] = []
+    refs: list[tuple[DataPath, str]] = []
+    for name, mat in (("floor", s.room.floor), ("walls", s.room.walls)):
+        if isinstance(mat, TextureMaterial):
+            refs.append((("room", name, "path"), mat.path))
+    for i, h in enumerate(s.humans):
+        if isinstance(h.appearance, TextureAppearance):
+            refs.append((("humans", i, "appearance", "texture"), h.appearance.texture))
+    for path, rel in refs:
+        resolved = _inside_folder(base_dir, rel)
+        if resolved is None:
+            issues.append(Issue(path, f"{rel!r} resolves outside the scenario's folder "
+                                f"{base_dir}; expected a file inside it"))
+        elif not resolved.is_file():
+            issues.append(Issue(path, f"file {rel!r} not found next to the scenario "
+                                f"(looked for {resolved})"))
+    for i, c in enumerate(s.cameras):
+        if not isinstance(c, CameraFromFile):
+            continue
+        path = ("cameras", i, "from_file")
+        resolved = _inside_folder(base_dir, c.from_file)
+        if resolved is None or not resolved.is_file():
+            what = "resolves outside the scenario's folder" if resolved is None else "not found"
+            issues.append(Issue(path, f"calibration file {c.from_file!r} {what}; expected an "
+                                "OpenCV YAML/XML or calibration.json next to the scenario"))
+            continue
+        try:
+            cam = c.build(base_dir)
+        except UserInputError as exc:
+            issues.append(Issue(path, f"cannot read the calibration: {exc}"))
+            continue
+        issues.extend(_camera_in_room(s, cam.center, path))
+    return issues
+
