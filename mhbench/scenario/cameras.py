@@ -202,12 +202,14 @@ def _check_name(v: str) -> str:
 
 def _camera_kind(v: Any) -> str:
     if isinstance(v, dict):
-        return "from_file" if "from_file" in v else "defined"
-    return "from_file" if isinstance(v, CameraFromFile) else "defined"
+        return "CameraFromFile" if "from_file" in v else "DefinedCamera"
+    return type(v).__name__
 
 
+# Tags are class names, so they never collide with a data key in error locations.
 CameraSpec = Annotated[
-    Annotated[DefinedCamera, Tag("defined")] | Annotated[CameraFromFile, Tag("from_file")],
+    Annotated[DefinedCamera, Tag("DefinedCamera")]
+    | Annotated[CameraFromFile, Tag("CameraFromFile")],
     Discriminator(_camera_kind),
 ]
 """One camera: defined inline, or ``from_file:`` a calibration."""

@@ -7,6 +7,7 @@ and what was expected, with a did-you-mean for misspelt keys.
 from __future__ import annotations
 
 import difflib
+import re
 import types
 import typing
 from dataclasses import dataclass
@@ -29,11 +30,15 @@ class Diagnostic:
     path: DataPath
     message: str
 
-    def render(self, source: YamlSource) -> str:
-        """``file:line:col: field.path: message.`` as one paragraph."""
-        pos = source.locate(self.path)
+    def render(self, source: YamlSource, *, at: DataPath | None = None, note: str = "") -> str:
+        """``file:line:col: field.path: message.`` as one paragraph.
+
+        ``at`` points the position somewhere else than ``path`` (a sweep's
+        grid entry, say); ``note`` is appended in parentheses.
+        """
+        pos = source.locate(self.path if at is None else at)
         field = format_path(self.path) or "(top level)"
-        text = self.message.rstrip(".")
+        text = self.message.rstrip(".") + (f" ({note})" if note else "")
         return f"{source.path}:{pos.line}:{pos.column}: {field}: {text}."
 
 
@@ -45,8 +50,13 @@ def format_path(path: DataPath) -> str:
     return out
 
 
-def _data_path(data: Any, loc: tuple[str | int, ...]) -> DataPath:
-    """Drop the union tags and validator names pydantic puts into ``loc``."""
+def _data_path(data: Any, loc: tuple[str | int, ...], *, missing: bool = False) -> DataPath:
+    """Drop the union tags and validator names pydantic puts into ``loc``.
+
+    With ``missing``, the last element is a field absent from the data and is kept.
+    """
+    if missing and loc:
+        return (*_data_path(data, loc[:-1]), loc[-1])
     path: list[str | int] = []
     node = data
     for part in loc:
@@ -132,7 +142,10 @@ def _expected(err: ErrorDetails, root: type[BaseModel]) -> str:
     got = _short(err.get("input"))
     loc = err["loc"]
     if kind == "missing":
-        return "this required field is missing"
+        model = _model_at(root, loc[:-1])
+        info = model.model_fields.get(str(loc[-1])) if model else None
+        what = f" ({info.description.rstrip('.')})" if info and info.description else ""
+        return f"this required field is missing{what}"
     if kind == "extra_forbidden":
         key = str(loc[-1])
         model = _model_at(root, loc[:-1])
@@ -146,7 +159,10 @@ def _expected(err: ErrorDetails, root: type[BaseModel]) -> str:
         field = ctx.get("discriminator", "'type'").strip("'")
         if kind == "union_tag_not_found":
             return f"missing {field!r}; expected one of {tags}"
-        return f"unknown {field} {ctx.get('tag')!r}; expected one of {tags}"
+        choices = re.findall(r"'([^']*)'", str(tags))
+        close = difflib.get_close_matches(str(ctx.get("tag")), choices, n=1, cutoff=0.6)
+        hint = f"did you mean {close[0]!r}? " if close else ""
+        return f"unknown {field} {ctx.get('tag')!r}; {hint}expected one of {tags}"
     bounds = {
         "greater_than": "greater than {gt}",
         "greater_than_equal": "at least {ge}",
@@ -187,7 +203,7 @@ def from_validation_error(
     out: list[Diagnostic] = []
     seen: set[tuple[DataPath, str]] = set()
     for err in exc.errors(include_url=False):
-        path = _data_path(data, err["loc"])
+        path = _data_path(data, err["loc"], missing=err["type"] == "missing")
         message = _expected(err, root)
         if (path, message) not in seen:
             seen.add((path, message))

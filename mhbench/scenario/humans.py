@@ -71,14 +71,16 @@ class SameAsAppearance(Model):
 
 def _appearance_kind(v: Any) -> str:
     if isinstance(v, dict):
-        return "same_as" if "same_as" in v else "texture" if "texture" in v else "colors"
-    return {SameAsAppearance: "same_as", TextureAppearance: "texture"}.get(type(v), "colors")
+        kind = SameAsAppearance if "same_as" in v else TextureAppearance if "texture" in v else ColorAppearance
+        return kind.__name__
+    return type(v).__name__
 
 
+# Tags are class names, so they never collide with a data key in error locations.
 Appearance = Annotated[
-    Annotated[ColorAppearance, Tag("colors")]
-    | Annotated[TextureAppearance, Tag("texture")]
-    | Annotated[SameAsAppearance, Tag("same_as")],
+    Annotated[ColorAppearance, Tag("ColorAppearance")]
+    | Annotated[TextureAppearance, Tag("TextureAppearance")]
+    | Annotated[SameAsAppearance, Tag("SameAsAppearance")],
     Discriminator(_appearance_kind),
 ]
 

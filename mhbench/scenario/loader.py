@@ -151,8 +151,16 @@ def _expand(data: dict[str, Any], sweep: Sweep) -> list[tuple[dict[str, Any], di
 
 
 def _deep_merge(base: Any, override: Any) -> Any:
-    """Mappings merge key by key; anything else (lists included) is replaced."""
-    if isinstance(base, dict) and isinstance(override, dict):
+    """Mappings merge key by key; anything else (lists included) is replaced.
+
+    A mapping whose ``type`` differs from the base's replaces it whole: a
+    texture floor over a checker floor keeps none of the checker's fields.
+    """
+    same_type = not (
+        isinstance(base, dict) and isinstance(override, dict) and "type" in override
+        and base.get("type") != override["type"]
+    )
+    if isinstance(base, dict) and isinstance(override, dict) and same_type:
         out = dict(base)
         for key, value in override.items():
             out[key] = _deep_merge(base[key], value) if key in base else value
@@ -192,6 +200,21 @@ def _with_bases(data: dict[str, Any], file: Path, source: YamlSource, chain: tup
         raise ScenarioError(base_file, [f"{base_file}: a base must be a mapping of scenario fields."])
     base = _with_bases(base_source.data, base_file, base_source, (*chain, base_file))
     return _deep_merge(base, {k: v for k, v in data.items() if k != "extends"})
+
+
+def _sweep_origin(path: tuple[str | int, ...], chosen: dict[str, Any]) -> tuple[str | int, ...] | None:
+    """The sweep entry that set the value at ``path``, if one did."""
+    for key in chosen:
+        if key in ("n_humans", "seed"):
+            if path[:1] == ({"n_humans": "humans"}.get(key, key),):
+                return ("sweep", "n_humans" if key == "n_humans" else "seeds")
+            continue
+        parts = _parse_grid_path(key)
+        if len(path) >= len(parts) and all(
+            p is None or p == q for p, q in zip(parts, path, strict=False)
+        ):
+            return ("sweep", "grid", key)
+    return None
 
 
 def _validate(data: Any, source: YamlSource, base_dir: Path) -> tuple[Scenario | None, list[Diagnostic]]:
@@ -255,14 +278,13 @@ def load_scenarios(path: str | Path, *, text: str | None = None) -> list[LoadedS
     problems: list[str] = []
     for variant, chosen in variants:
         scenario, diags = _validate(variant, source, base_dir)
-        prefix = ""
-        if chosen:
-            values = ", ".join(f"{k}={v!r}" for k, v in chosen.items())
-            prefix = f"(in the sweep variant {values}) "
+        note = ", ".join(f"{k}={v!r}" for k, v in chosen.items())
         for d in diags:
-            paragraph = d.render(source)
-            head, _, rest = paragraph.partition(": ")
-            paragraph = f"{head}: {prefix}{rest}" if prefix else paragraph
+            paragraph = d.render(
+                source,
+                at=_sweep_origin(d.path, chosen),
+                note=f"in the sweep variant {note}" if note else "",
+            )
             if paragraph not in problems:
                 problems.append(paragraph)
         if scenario is not None and not diags:

@@ -99,13 +99,6 @@ def _tracking_area(s: Scenario) -> Iterator[Issue]:
                 f"vertex {_fmt(p)} is outside the room; expected {_room_text(s)}",
             )
     n = len(poly)
-    area = 0.5 * sum(
-        poly[i][0] * poly[(i + 1) % n][1] - poly[(i + 1) % n][0] * poly[i][1] for i in range(n)
-    )
-    if abs(area) < 1e-6:
-        yield Issue(("tracking_area", "polygon"), "the polygon has no area; expected >= 3 "
-                    "vertices that are not all on one line")
-        return
     for i in range(n):
         for j in range(i + 2, n):
             if i == 0 and j == n - 1:
@@ -114,9 +107,15 @@ def _tracking_area(s: Scenario) -> Iterator[Issue]:
                 yield Issue(
                     ("tracking_area", "polygon", j),
                     f"edge {i}-{i + 1} crosses edge {j}-{(j + 1) % n}; expected a simple "
-                    "polygon with its vertices in order",
+                    "polygon with its vertices in order around it",
                 )
                 return
+    area = 0.5 * sum(
+        poly[i][0] * poly[(i + 1) % n][1] - poly[(i + 1) % n][0] * poly[i][1] for i in range(n)
+    )
+    if abs(area) < 1e-6:
+        yield Issue(("tracking_area", "polygon"), "the polygon has no area; expected >= 3 "
+                    "vertices that are not all on one line")
 
 
 def _cameras(s: Scenario) -> Iterator[Issue]:

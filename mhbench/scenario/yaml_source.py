@@ -103,9 +103,15 @@ def parse_yaml(text: str, file: Path) -> YamlSource:
         mark = exc.problem_mark or exc.context_mark
         where = f"{file}:{mark.line + 1}:{mark.column + 1}" if mark else str(file)
         what = " ".join(s for s in (exc.context, exc.problem) if s)
+        ctx = exc.context_mark
+        started = (
+            f" The construct began at line {ctx.line + 1}, column {ctx.column + 1}."
+            if ctx is not None and mark is not None and ctx.line != mark.line
+            else ""
+        )
         raise UserInputError(
-            f"{where}: this is not valid YAML ({what}). Check the indentation and "
-            "that every `key: value` pair and list item is well formed."
+            f"{where}: this is not valid YAML ({what}).{started} Check the indentation, "
+            "the brackets and that every `key: value` pair and list item is well formed."
         ) from None
     except yaml.YAMLError as exc:
         raise UserInputError(f"{file}: this is not valid YAML ({exc}).") from None

@@ -1,0 +1,4 @@
+extends: paper-lab
+name: calibration-missing
+cameras:
+  - from_file: calib/cam9.yml

@@ -1,0 +1,5 @@
+extends: paper-lab
+name: follow-self
+humans:
+  - id: 3
+    motion: {type: follow, target: 3}

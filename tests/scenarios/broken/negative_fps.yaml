@@ -1,0 +1,3 @@
+extends: paper-lab
+name: negative-fps
+fps: -15

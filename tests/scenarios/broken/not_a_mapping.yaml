@@ -1,0 +1,2 @@
+- name: a-list
+- duration_s: 5

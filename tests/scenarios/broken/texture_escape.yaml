@@ -1,0 +1,4 @@
+extends: paper-lab
+name: texture-escape
+room:
+  floor: {type: texture, path: ../../secret/floor.png}

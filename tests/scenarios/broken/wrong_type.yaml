@@ -1,0 +1,3 @@
+extends: paper-lab
+name: wrong-type
+fps: fast
