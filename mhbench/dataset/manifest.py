@@ -1,0 +1,192 @@
+"""``manifest.json``: the dataset's identity, its format version and a sha256 per file.
+
+The manifest is written last; a folder without one is not (yet) a dataset.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import re
+from pathlib import Path, PurePosixPath
+from typing import Any, Literal
+
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+
+from mhbench.dataset.layout import MANIFEST, NAME_PATTERN
+from mhbench.errors import UserInputError
+
+__all__ = [
+    "FORMAT_VERSION",
+    "Manifest",
+    "ShardStatus",
+    "check_format_version",
+    "load_manifest",
+    "manifest_bytes",
+    "sha256_file",
+]
+
+#: The dataset format this code writes and reads (``major.minor``).
+FORMAT_VERSION = "1.0"
+_VERSION_RE = re.compile(r"([0-9]+)\.([0-9]+)")
+_SHA256_RE = re.compile(r"[0-9a-f]{64}")
+
+
+class ShardStatus(BaseModel):
+    """One unit of generation work: some cameras over the frames ``[start_frame, stop_frame)``."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    id: str
+    cameras: tuple[str, ...]
+    start_frame: int = Field(ge=0)
+    stop_frame: int = Field(ge=0)
+    status: Literal["done", "pending", "failed"]
+
+
+class Manifest(BaseModel):
+    """The parsed ``manifest.json``.
+
+    ``files`` maps every file of the dataset except ``manifest.json`` itself
+    (relative POSIX path) to its lowercase hex sha256; it is written sorted.
+    ``cameras`` is the calibration order. ``fps`` in frames per second.
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    format_version: str
+    mhbench_version: str
+    blender_version: str | None
+    seed: int
+    scenario_hash: str
+    fps: float = Field(gt=0)
+    n_frames: int = Field(ge=1)
+    cameras: tuple[str, ...] = Field(min_length=1)
+    files: dict[str, str]
+    shards: tuple[ShardStatus, ...] = ()
+
+    @field_validator("fps")
+    @classmethod
+    def _finite(cls, v: float) -> float:
+        if not math.isfinite(v):
+            raise ValueError("fps must be finite")
+        return v
+
+    @field_validator("cameras")
+    @classmethod
+    def _camera_names(cls, v: tuple[str, ...]) -> tuple[str, ...]:
+        for name in v:
+            if NAME_PATTERN.fullmatch(name) is None:
+                raise ValueError(f"invalid camera name {name!r}")
+        if len(set(v)) != len(v):
+            raise ValueError(f"camera names repeat: {list(v)}")
+        return v
+
+    @field_validator("files")
+    @classmethod
+    def _file_entries(cls, v: dict[str, str]) -> dict[str, str]:
+        for path, digest in v.items():
+            p = PurePosixPath(path)
+            if (
+                p.is_absolute()
+                or "\\" in path
+                or any(part in ("", ".", "..") for part in path.split("/"))
+                or path == MANIFEST
+            ):
+                raise ValueError(
+                    f"{path!r} is not a relative POSIX path inside the dataset"
+                )
+            if _SHA256_RE.fullmatch(digest) is None:
+                raise ValueError(f"{path}: {digest!r} is not a lowercase hex sha256")
+        return dict(sorted(v.items()))
+
+    @model_validator(mode="after")
+    def _version(self) -> Manifest:
+        _parse_version(self.format_version)
+        return self
+
+
+def _parse_version(text: object) -> tuple[int, int]:
+    m = _VERSION_RE.fullmatch(text) if isinstance(text, str) else None
+    if m is None:
+        raise ValueError(f"format_version {text!r} is not of the form 'MAJOR.MINOR'")
+    return int(m.group(1)), int(m.group(2))
+
+
+def check_format_version(value: object, source: str) -> tuple[int, int]:
+    """Return ``(major, minor)`` of ``value``; raise unless the major version is ours.
+
+    A reader of format 1.x reads every 1.y (newer minors only add optional
+    fields and files, which it ignores) and refuses any other major version.
+    """
+    try:
+        major, minor = _parse_version(value)
+    except ValueError as e:
+        raise UserInputError(
+            f"{source}: {e}; this mhbench reads format {FORMAT_VERSION}"
+        ) from None
+    ours = _parse_version(FORMAT_VERSION)[0]
+    if major != ours:
+        raise UserInputError(
+            f"{source}: dataset format_version {value} is not supported: this mhbench reads "
+            f"format {ours}.x (it writes {FORMAT_VERSION}); use an mhbench release that reads "
+            f"format {major}.x, or regenerate the dataset"
+        )
+    return major, minor
+
+
+def load_manifest(path: str | os.PathLike[str]) -> Manifest:
+    """Read and validate ``manifest.json``; :class:`UserInputError` says what is wrong."""
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise UserInputError(
+            f"{p.parent} is not an mhbench dataset: no {MANIFEST} "
+            "(a dataset whose writing did not finish has none)"
+        ) from None
+    except (OSError, UnicodeDecodeError) as e:
+        raise UserInputError(f"{p}: cannot read ({e})") from None
+    try:
+        raw: Any = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise UserInputError(f"{p}: not valid JSON ({e})") from None
+    if not isinstance(raw, dict):
+        raise UserInputError(f"{p}: expected a JSON object, got {type(raw).__name__}")
+    if "format_version" not in raw:
+        raise UserInputError(
+            f"{p}: no format_version field; expected {FORMAT_VERSION!r}"
+        )
+    _, minor = check_format_version(raw["format_version"], str(p))
+    if minor > _parse_version(FORMAT_VERSION)[1]:
+        raw = {k: v for k, v in raw.items() if k in Manifest.model_fields}
+    try:
+        return Manifest.model_validate_json(json.dumps(raw), strict=True)
+    except ValidationError as e:
+        lines = [
+            f"  {'.'.join(str(x) for x in err['loc']) or '(top level)'}: {err['msg']}"
+            for err in e.errors()
+        ]
+        raise UserInputError(f"{p}: invalid manifest:\n" + "\n".join(lines)) from None
+
+
+def manifest_bytes(manifest: Manifest) -> bytes:
+    """The canonical ``manifest.json`` bytes: 2-space indent, files sorted, final newline."""
+    data = manifest.model_dump(mode="json")
+    data["files"] = dict(sorted(data["files"].items()))
+    return (json.dumps(data, indent=2, ensure_ascii=False) + "\n").encode("utf-8")
+
+
+def sha256_file(path: str | os.PathLike[str]) -> str:
+    """Lowercase hex sha256 of a file's bytes."""
+    with open(path, "rb") as f:
+        return hashlib.file_digest(f, "sha256").hexdigest()

@@ -1,0 +1,450 @@
+"""Validate, parse and format tables against their :class:`TableSchema`.
+
+CSV files are UTF-8 with a header row, ``,`` separators, ``\\n`` line endings
+and rows sorted by the key columns. Ints are written in decimal, floats as
+the shortest text that reads back to the same float64 (Python ``repr``:
+``0.1``, ``1e-05``, ``nan``), strings as is (quoted only where CSV needs
+it). The same data therefore always gives the same bytes.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+import re
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from mhbench.dataset.atomic import atomic_write_bytes
+from mhbench.dataset.tables import PREDICTIONS, Column, TableSchema
+from mhbench.errors import UserInputError
+
+__all__ = [
+    "TableProblem",
+    "format_csv",
+    "parse_csv",
+    "read_predictions",
+    "read_table",
+    "validate_dataframe",
+    "validate_table",
+    "write_predictions",
+    "write_table_file",
+]
+
+_INT_RE = re.compile(r"[+-]?[0-9]+")
+_FLOAT_RE = re.compile(
+    r"[+-]?(?:(?:[0-9]+(?:\.[0-9]*)?|\.[0-9]+)(?:[eE][+-]?[0-9]+)?|nan|inf|infinity)",
+    re.IGNORECASE,
+)
+_INT64_MIN, _INT64_MAX = -(2**63), 2**63 - 1
+_FILL: dict[str, object] = {"int": 0, "float": math.nan, "str": ""}
+#: How many problems an exception message lists before summarising the rest.
+MAX_LISTED = 20
+
+
+@dataclass(frozen=True)
+class TableProblem:
+    """One problem in a table. ``where`` is e.g. ``"line 5, column frame"``, or ``""``."""
+
+    where: str
+    message: str
+
+    def __str__(self) -> str:
+        return f"{self.where}: {self.message}" if self.where else self.message
+
+
+_RowName = Callable[[int], str]
+
+
+def _loc(row_name: _RowName, row: int | None, column: str | None) -> str:
+    parts = []
+    if row is not None:
+        parts.append(row_name(row))
+    if column is not None:
+        parts.append(f"column {column}")
+    return ", ".join(parts)
+
+
+def _header_problems(
+    schema: TableSchema, names: Sequence[str], where: str
+) -> list[TableProblem]:
+    problems = []
+    seen: set[str] = set()
+    for n in names:
+        if n in seen:
+            problems.append(TableProblem(where, f"column {n!r} appears more than once"))
+        seen.add(n)
+    for n in schema.required_names:
+        if n not in seen:
+            problems.append(TableProblem(where, f"missing column {n!r}"))
+    declared = ", ".join(schema.column_names)
+    for n in names:
+        if n not in schema.column_names:
+            problems.append(
+                TableProblem(
+                    where, f"unexpected column {n!r} (declared columns: {declared})"
+                )
+            )
+    return problems
+
+
+# ---------------------------------------------------------------- coercion
+
+
+def _bad(col: Column, text: str) -> str:
+    expected = {"int": "an integer", "float": "a number", "str": "a string"}[col.kind]
+    return f"{text}; expected {expected}"
+
+
+def _from_objects(
+    col: Column, values: list[object]
+) -> tuple[list[object], list[str | None]]:
+    """Typed values and one error (or None) per element, from Python objects."""
+    out: list[object] = []
+    errors: list[str | None] = []
+    for v in values:
+        err: str | None = None
+        typed: object = _FILL[col.kind]
+        if col.kind == "int":
+            if isinstance(v, bool | np.bool_):
+                err = _bad(col, f"{v!r} is a boolean")
+            elif isinstance(v, int | np.integer):
+                typed = int(v)
+            elif isinstance(v, float | np.floating):
+                f = float(v)
+                if math.isfinite(f) and f.is_integer():
+                    typed = int(f)
+                elif math.isnan(f):
+                    err = _bad(col, "missing value (nan)")
+                else:
+                    err = f"{f!r} is not an integer"
+            elif v is None or v is pd.NA:
+                err = _bad(col, "missing value")
+            else:
+                err = f"{v!r} ({type(v).__name__}) is not an integer"
+            if err is None and not _INT64_MIN <= typed <= _INT64_MAX:  # type: ignore[operator]
+                err = _bad(col, f"{typed} does not fit in 64 bits")
+        elif col.kind == "float":
+            if isinstance(v, bool | np.bool_):
+                err = _bad(col, f"{v!r} is a boolean")
+            elif isinstance(v, int | float | np.integer | np.floating):
+                typed = float(v)
+            elif v is None or v is pd.NA:
+                typed = math.nan
+            else:
+                err = f"{v!r} ({type(v).__name__}) is not a number"
+        else:
+            if isinstance(v, str):
+                typed = v
+            elif v is None or v is pd.NA or (isinstance(v, float) and math.isnan(v)):
+                hint = "; write '' where it does not apply" if col.empty_allowed else ""
+                err = f"missing value{hint}"
+            else:
+                err = f"{v!r} ({type(v).__name__}) is not a string"
+        out.append(typed if err is None else _FILL[col.kind])
+        errors.append(err)
+    return out, errors
+
+
+def _from_strings(
+    col: Column, texts: list[str | None]
+) -> tuple[list[object], list[str | None]]:
+    """Typed values and one error (or None) per CSV field (None = row already bad)."""
+    out: list[object] = []
+    errors: list[str | None] = []
+    for s in texts:
+        err: str | None = None
+        typed: object = _FILL[col.kind]
+        if s is None:
+            err = ""  # the row itself is reported; no cell message
+        elif col.kind == "int":
+            if _INT_RE.fullmatch(s):
+                typed = int(s)
+                if not _INT64_MIN <= typed <= _INT64_MAX:  # type: ignore[operator]
+                    err = _bad(col, f"{s} does not fit in 64 bits")
+            elif s == "":
+                err = _bad(col, "empty")
+            else:
+                err = f"{s!r} is not an integer"
+        elif col.kind == "float":
+            if _FLOAT_RE.fullmatch(s):
+                typed = float(s)
+            elif s == "" and col.nan_allowed:
+                typed = math.nan
+            elif s == "":
+                err = _bad(col, "empty")
+            else:
+                err = f"{s!r} is not a number"
+        else:
+            typed = s
+        out.append(typed if err is None else _FILL[col.kind])
+        errors.append(err)
+    return out, errors
+
+
+def _value_error(col: Column, v: object) -> str | None:
+    """Why a correctly typed value is not allowed in ``col``, or None."""
+    if col.kind == "float":
+        f = float(v)  # type: ignore[arg-type]
+        if math.isnan(f):
+            return None if col.nan_allowed else "missing value (nan); expected a number"
+        if not math.isfinite(f):
+            return f"{f!r} is not finite"
+    if col.kind == "str":
+        s = str(v)
+        if s == "" and not col.empty_allowed:
+            return "empty value; expected " + (
+                col.range_text() if col.choices is not None else "a non-empty string"
+            )
+        if (
+            col.choices is not None
+            and not (s == "" and col.empty_allowed)
+            and s not in col.choices
+        ):
+            return f"{s!r} is not {col.range_text()}"
+        return None
+    x = float(v)  # type: ignore[arg-type]
+    lo, hi = col.minimum, col.maximum
+    if (lo is not None and (x < lo or (col.min_exclusive and x == lo))) or (
+        hi is not None and x > hi
+    ):
+        return f"{v!r} is outside the allowed range {col.range_text()}"
+    return None
+
+
+def _finish(
+    schema: TableSchema,
+    present: list[Column],
+    typed: dict[str, list[object]],
+    errors: dict[str, list[str | None]],
+    n_rows: int,
+    row_name: _RowName,
+    problems: list[TableProblem],
+    rows_found: Sequence[tuple[int, int, TableProblem]] = (),
+) -> tuple[pd.DataFrame | None, list[TableProblem]]:
+    """Value, rule and key checks on the valid cells; the sorted DataFrame if all is well.
+
+    ``problems`` (whole-table) come first, then row problems ordered by row.
+    """
+    found: list[tuple[int, int, TableProblem]] = list(rows_found)
+    valid: dict[str, np.ndarray] = {}
+    for j, col in enumerate(present):
+        ok = np.ones(n_rows, dtype=bool)
+        for i, (v, err) in enumerate(
+            zip(typed[col.name], errors[col.name], strict=True)
+        ):
+            if err is None:
+                err = _value_error(col, v)
+            if err is not None:
+                ok[i] = False
+                if err:
+                    found.append((i, j, TableProblem(_loc(row_name, i, col.name), err)))
+        valid[col.name] = ok
+
+    names = {c.name for c in present}
+    frame = pd.DataFrame(
+        {c.name: pd.Series(typed[c.name], dtype=c.dtype) for c in present},
+        index=pd.RangeIndex(n_rows),
+    )
+    for k, rule in enumerate(schema.rules):
+        if not names.issuperset(rule.columns):
+            continue
+        ok = np.logical_and.reduce([valid[c] for c in rule.columns])
+        if not ok.any():
+            continue
+        sub = frame.loc[ok].reset_index(drop=True)
+        rows = np.flatnonzero(ok)[np.asarray(rule.broken(sub), dtype=bool)]
+        for i in rows:
+            shown = ", ".join(f"{c}={typed[c][i]!r}" for c in rule.columns)
+            message = f"{shown} breaks the rule {rule.description}"
+            found.append(
+                (int(i), len(present) + k, TableProblem(row_name(int(i)), message))
+            )
+
+    if names.issuperset(schema.key):
+        ok = np.logical_and.reduce([valid[c] for c in schema.key])
+        first: dict[tuple[object, ...], int] = {}
+        keys = zip(*(typed[c] for c in schema.key), strict=True)
+        for i, (k, good) in enumerate(zip(keys, ok, strict=True)):
+            if not good:
+                continue
+            if k in first:
+                shown = ", ".join(
+                    f"{c}={v!r}" for c, v in zip(schema.key, k, strict=True)
+                )
+                message = f"duplicate key ({shown}), first seen at {row_name(first[k])}"
+                found.append(
+                    (
+                        i,
+                        len(present) + len(schema.rules),
+                        TableProblem(row_name(i), message),
+                    )
+                )
+            else:
+                first[k] = i
+
+    found.sort(key=lambda item: (item[0], item[1]))
+    problems = [*problems, *(p for _, _, p in found)]
+    if problems or not names.issuperset(schema.required_names):
+        return None, problems
+    ordered = frame.sort_values(list(schema.key), kind="mergesort", ignore_index=True)
+    return ordered, problems
+
+
+def validate_dataframe(
+    schema: TableSchema, df: pd.DataFrame
+) -> tuple[pd.DataFrame | None, list[TableProblem]]:
+    """Check ``df`` against ``schema``; problems locate rows by 0-based position.
+
+    Returns ``(table, problems)``: ``table`` has exactly the declared columns
+    present in ``df`` (file order), the declared dtypes and rows sorted by the
+    key, and is None when there is any problem.
+    """
+    if not isinstance(df, pd.DataFrame):
+        return None, [
+            TableProblem("", f"expected a pandas DataFrame, got {type(df).__name__}")
+        ]
+    names = [str(c) for c in df.columns]
+    problems = _header_problems(schema, names, "columns")
+    present = [
+        c for c in schema.columns if c.name in names and names.count(c.name) == 1
+    ]
+    typed: dict[str, list[object]] = {}
+    errors: dict[str, list[str | None]] = {}
+    for col in present:
+        typed[col.name], errors[col.name] = _from_objects(col, df[col.name].tolist())
+    return _finish(
+        schema, present, typed, errors, len(df), lambda i: f"row {i}", problems
+    )
+
+
+def parse_csv(
+    schema: TableSchema, data: bytes
+) -> tuple[pd.DataFrame | None, list[TableProblem]]:
+    """Parse CSV bytes against ``schema``; problems locate rows by file line (header = line 1).
+
+    Columns are matched by name, so their order in the file does not matter.
+    Returns ``(table, problems)`` as :func:`validate_dataframe` does.
+    """
+    try:
+        text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as e:
+        return None, [TableProblem("", f"not UTF-8 text ({e})")]
+    reader = csv.reader(io.StringIO(text, newline=""), strict=True)
+    try:
+        header = next(reader, None)
+        if header is None:
+            return None, [TableProblem("", "empty file; expected a header row")]
+        rows: list[list[str]] = []
+        lines: list[int] = []
+        for row in reader:
+            rows.append(row)
+            lines.append(reader.line_num)
+    except csv.Error as e:
+        return None, [TableProblem(f"line {reader.line_num}", f"malformed CSV ({e})")]
+
+    problems = _header_problems(schema, header, "line 1 (header)")
+    present = [c for c in schema.columns if header.count(c.name) == 1]
+    index = {c.name: header.index(c.name) for c in present}
+
+    def row_name(i: int) -> str:
+        return f"line {lines[i]}"
+
+    shape_problems = []
+    for i, row in enumerate(rows):
+        if len(row) != len(header):
+            what = "empty line" if not row else f"{len(row)} fields"
+            message = f"{what}; expected {len(header)} fields like the header"
+            shape_problems.append((i, -1, TableProblem(row_name(i), message)))
+    typed: dict[str, list[object]] = {}
+    errors: dict[str, list[str | None]] = {}
+    for col in present:
+        j = index[col.name]
+        texts = [row[j] if len(row) == len(header) else None for row in rows]
+        typed[col.name], errors[col.name] = _from_strings(col, texts)
+    return _finish(
+        schema, present, typed, errors, len(rows), row_name, problems, shape_problems
+    )
+
+
+def _format_column(col: Column, series: pd.Series) -> list[str]:
+    if col.kind == "int":
+        return [str(int(v)) for v in series.tolist()]
+    if col.kind == "float":
+        return [repr(float(v)) for v in series.tolist()]
+    return [str(v) for v in series.tolist()]
+
+
+def format_csv(schema: TableSchema, table: pd.DataFrame) -> bytes:
+    """CSV bytes of a table returned by :func:`validate_dataframe` (deterministic)."""
+    cols = [c for c in schema.columns if c.name in table.columns]
+    buf = io.StringIO(newline="")
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow([c.name for c in cols])
+    writer.writerows(
+        zip(*(_format_column(c, table[c.name]) for c in cols), strict=True)
+    )
+    return buf.getvalue().encode("utf-8")
+
+
+def _raise(schema: TableSchema, source: str, problems: list[TableProblem]) -> None:
+    listed = "\n".join(f"  {p}" for p in problems[:MAX_LISTED])
+    more = len(problems) - MAX_LISTED
+    tail = f"\n  ... and {more} more" if more > 0 else ""
+    raise UserInputError(
+        f"table {schema.name} ({source}): {len(problems)} problem(s):\n{listed}{tail}"
+    )
+
+
+def validate_table(
+    schema: TableSchema, df: pd.DataFrame, *, source: str
+) -> pd.DataFrame:
+    """:func:`validate_dataframe`, raising :class:`UserInputError` that lists the problems."""
+    table, problems = validate_dataframe(schema, df)
+    if table is None:
+        _raise(schema, source, problems)
+    assert table is not None
+    return table
+
+
+def read_table(schema: TableSchema, path: str | os.PathLike[str]) -> pd.DataFrame:
+    """Read and check one CSV table; raises :class:`UserInputError` naming file, line and column."""
+    p = Path(path)
+    try:
+        data = p.read_bytes()
+    except FileNotFoundError:
+        raise UserInputError(f"{p}: table {schema.name} not found") from None
+    table, problems = parse_csv(schema, data)
+    if table is None:
+        _raise(schema, str(p), problems)
+    assert table is not None
+    return table
+
+
+def write_table_file(
+    schema: TableSchema, df: pd.DataFrame, path: str | os.PathLike[str]
+) -> pd.DataFrame:
+    """Validate ``df`` and write it atomically as CSV; returns the table as written."""
+    table = validate_table(schema, df, source=str(path))
+    atomic_write_bytes(path, format_csv(schema, table))
+    return table
+
+
+def read_predictions(path: str | os.PathLike[str]) -> pd.DataFrame:
+    """Read a tracker's ``predictions.csv``: ``frame,target_id,x,y,z[,confidence]``.
+
+    frame, target_id: int64; x, y, z: float64 metres, world frame; confidence:
+    optional float64. Rows sorted by (frame, target_id).
+    """
+    return read_table(PREDICTIONS, path)
+
+
+def write_predictions(df: pd.DataFrame, path: str | os.PathLike[str]) -> pd.DataFrame:
+    """Validate and atomically write a predictions table; returns it as written."""
+    return write_table_file(PREDICTIONS, df, path)
