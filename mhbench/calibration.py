@@ -28,6 +28,7 @@ metres, pixels with (0, 0) at the centre of the top-left pixel.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import numbers
@@ -161,10 +162,8 @@ def _size(value: Any, where: _Where, key: str) -> int:
     if isinstance(value, np.ndarray) and value.size == 1:
         value = value.reshape(()).item()
     if isinstance(value, str):
-        try:
+        with contextlib.suppress(ValueError):
             value = _parse_float(value)
-        except ValueError:
-            pass
     if (
         isinstance(value, bool)
         or not isinstance(value, numbers.Real)
@@ -269,9 +268,7 @@ def read_calibration_json(path: StrPath) -> list[Camera]:
     try:
         document = json.loads(Path(path).read_text(encoding="utf-8"))
     except OSError as e:
-        raise UserInputError(
-            f"{path}: cannot read calibration file: {e.strerror}"
-        ) from None
+        raise UserInputError(f"{path}: cannot read calibration file: {e.strerror}") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as e:
         raise UserInputError(f"{path}: not valid JSON: {e}") from None
     if not isinstance(document, dict):
@@ -288,12 +285,9 @@ def read_calibration_json(path: StrPath) -> list[Camera]:
         )
     entries = document.get("cameras")
     if not isinstance(entries, list):
-        raise where.error(
-            "cameras", f"must be a list of cameras, got {_describe(entries)}"
-        )
+        raise where.error("cameras", f"must be a list of cameras, got {_describe(entries)}")
     cameras = [
-        _camera_from_json(entry, where.child(f"cameras[{i}]."))
-        for i, entry in enumerate(entries)
+        _camera_from_json(entry, where.child(f"cameras[{i}].")) for i, entry in enumerate(entries)
     ]
     try:
         _check_unique_names(cameras)
@@ -351,7 +345,9 @@ def _yaml_string(s: str) -> str:
 def _yaml_matrix(key: str, a: np.ndarray) -> str:
     rows, cols = a.shape
     data = ", ".join(_yaml_float(v) for v in a.ravel())
-    return f"{key}: !!opencv-matrix\n   rows: {rows}\n   cols: {cols}\n   dt: d\n   data: [ {data} ]\n"
+    return (
+        f"{key}: !!opencv-matrix\n   rows: {rows}\n   cols: {cols}\n   dt: d\n   data: [ {data} ]\n"
+    )
 
 
 def _opencv_fields(camera: Camera) -> list[tuple[str, str | int | np.ndarray]]:
@@ -470,9 +466,7 @@ class _OpenCVYamlLoader(yaml.SafeLoader):
     """SafeLoader that keeps OpenCV's ``!!opencv-*`` nodes as tagged mappings."""
 
 
-def _construct_tagged(
-    loader: yaml.SafeLoader, suffix: str, node: yaml.Node
-) -> dict[str, Any]:
+def _construct_tagged(loader: yaml.SafeLoader, suffix: str, node: yaml.Node) -> dict[str, Any]:
     if not isinstance(node, yaml.MappingNode):
         raise yaml.constructor.ConstructorError(
             None, None, f"expected a mapping for !!opencv{suffix}", node.start_mark
@@ -490,9 +484,7 @@ def _read_text(path: StrPath) -> str:
     try:
         return Path(path).read_text(encoding="utf-8")
     except OSError as e:
-        raise UserInputError(
-            f"{path}: cannot read calibration file: {e.strerror}"
-        ) from None
+        raise UserInputError(f"{path}: cannot read calibration file: {e.strerror}") from None
     except UnicodeDecodeError as e:
         raise UserInputError(f"{path}: not a UTF-8 text file: {e}") from None
 
@@ -554,9 +546,7 @@ def _parse_opencv_xml(path: StrPath) -> dict[str, Any]:
     except ET.ParseError as e:
         raise UserInputError(f"{path}: not valid XML: {e}") from None
     if root.tag != "opencv_storage":
-        raise UserInputError(
-            f"{path}: expected an <opencv_storage> root element, got <{root.tag}>"
-        )
+        raise UserInputError(f"{path}: expected an <opencv_storage> root element, got <{root.tag}>")
     return {c.tag: _xml_value(c) for c in root}
 
 
@@ -616,9 +606,7 @@ def _image_size(node: Mapping[str, Any], where: _Where) -> tuple[int, int]:
             return _size(node[w_key], where, w_key), _size(node[h_key], where, h_key)
     key = _first(node, _SIZE_KEYS)
     if key is None:
-        accepted = [f"'{w}'/'{h}'" for w, h in _SIZE_PAIRS] + [
-            f"'{k}'" for k in _SIZE_KEYS
-        ]
+        accepted = [f"'{w}'/'{h}'" for w, h in _SIZE_PAIRS] + [f"'{k}'" for k in _SIZE_KEYS]
         raise UserInputError(
             f"{where.path}: missing the image size: expected keys {', '.join(accepted)} "
             f"({where.prefix.rstrip('.') or 'top level'})"
@@ -723,21 +711,13 @@ def read_opencv_calibration(path: StrPath, name: str | None = None) -> list[Came
     """
     where = _Where(path)
     parsed = (
-        _parse_opencv_xml(path)
-        if Path(path).suffix.lower() == ".xml"
-        else _parse_opencv_yaml(path)
+        _parse_opencv_xml(path) if Path(path).suffix.lower() == ".xml" else _parse_opencv_yaml(path)
     )
     document = _resolve_matrices(parsed, where, "")
     if _first(document, _K_KEYS) is not None:
-        return [
-            _opencv_camera(
-                document, where, name or _name_in(document, where, Path(path).stem)
-            )
-        ]
+        return [_opencv_camera(document, where, name or _name_in(document, where, Path(path).stem))]
     nested = {
-        k: v
-        for k, v in document.items()
-        if isinstance(v, dict) and _first(v, _K_KEYS) is not None
+        k: v for k, v in document.items() if isinstance(v, dict) and _first(v, _K_KEYS) is not None
     }
     if not nested:
         raise _missing(where, _K_KEYS, "the 3x3 camera matrix")
@@ -746,8 +726,7 @@ def read_opencv_calibration(path: StrPath, name: str | None = None) -> list[Came
             f"{path}: holds {len(nested)} cameras named by their keys; a single name {name!r} cannot apply"
         )
     cameras = [
-        _opencv_camera(node, where.child(f"{key}."), str(key))
-        for key, node in nested.items()
+        _opencv_camera(node, where.child(f"{key}."), str(key)) for key, node in nested.items()
     ]
     return cameras
 

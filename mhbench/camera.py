@@ -127,9 +127,7 @@ def look_at_rotation(
     zn = float(np.linalg.norm(z))
     un = float(np.linalg.norm(u))
     if zn == 0.0:
-        raise ValueError(
-            f"look_at: position and target are the same point {p.tolist()}"
-        )
+        raise ValueError(f"look_at: position and target are the same point {p.tolist()}")
     if un == 0.0:
         raise ValueError("look_at: up must be a non-zero vector")
     z = z / zn
@@ -156,9 +154,7 @@ def intrinsics_from_hfov(hfov_rad: float, width: int, height: int) -> FloatArray
         raise ValueError(f"hfov_rad must be in (0, pi), got {hfov_rad}")
     width, height = _positive_int(width, "width"), _positive_int(height, "height")
     f = width / (2.0 * math.tan(0.5 * hfov_rad))
-    return np.array(
-        [[f, 0.0, (width - 1) / 2.0], [0.0, f, (height - 1) / 2.0], [0.0, 0.0, 1.0]]
-    )
+    return np.array([[f, 0.0, (width - 1) / 2.0], [0.0, f, (height - 1) / 2.0], [0.0, 0.0, 1.0]])
 
 
 # --------------------------------------------------------------------------
@@ -186,9 +182,7 @@ def _checked_K(value: ArrayLike, where: str) -> FloatArray:
             f"{where}: K must be [[fx, s, cx], [0, fy, cy], [0, 0, 1]], got {K.tolist()}"
         )
     if K[0, 0] <= 0.0 or K[1, 1] <= 0.0:
-        raise ValueError(
-            f"{where}: fx and fy must be positive, got {K[0, 0]}, {K[1, 1]}"
-        )
+        raise ValueError(f"{where}: fx and fy must be positive, got {K[0, 0]}, {K[1, 1]}")
     return K
 
 
@@ -225,9 +219,7 @@ def _tilt_matrix(tau_x: float, tau_y: float) -> FloatArray:
     rot_x = np.array([[1.0, 0.0, 0.0], [0.0, cx, sx], [0.0, -sx, cx]])
     rot_y = np.array([[cy, 0.0, -sy], [0.0, 1.0, 0.0], [sy, 0.0, cy]])
     rot = rot_y @ rot_x
-    proj_z = np.array(
-        [[rot[2, 2], 0.0, -rot[0, 2]], [0.0, rot[2, 2], -rot[1, 2]], [0.0, 0.0, 1.0]]
-    )
+    proj_z = np.array([[rot[2, 2], 0.0, -rot[0, 2]], [0.0, rot[2, 2], -rot[1, 2]], [0.0, 0.0, 1.0]])
     return proj_z @ rot
 
 
@@ -242,9 +234,7 @@ def _points(points: ArrayLike, dim: int, what: str) -> tuple[FloatArray, bool]:
     if a.shape == (dim,):
         return a.reshape(1, dim), True
     if a.ndim != 2 or a.shape[1] != dim:
-        raise ValueError(
-            f"{what} must have shape (N, {dim}) or ({dim},), got {a.shape}"
-        )
+        raise ValueError(f"{what} must have shape (N, {dim}) or ({dim},), got {a.shape}")
     return a, False
 
 
@@ -284,9 +274,7 @@ class Camera:
         object.__setattr__(self, "R", _frozen(_checked_rotation(self.R, where)))
         object.__setattr__(self, "t", _frozen(_vector3(self.t, f"{where}: t")))
         object.__setattr__(self, "width", _positive_int(self.width, f"{where}: width"))
-        object.__setattr__(
-            self, "height", _positive_int(self.height, f"{where}: height")
-        )
+        object.__setattr__(self, "height", _positive_int(self.height, f"{where}: height"))
 
     def _key(self) -> tuple[Any, ...]:
         arrays = (self.K, self.dist, self.R, self.t)
@@ -496,9 +484,7 @@ class Camera:
         r2 = x * x + y * y
         r4 = r2 * r2
         r6 = r4 * r2
-        radial = (1.0 + k1 * r2 + k2 * r4 + k3 * r6) / (
-            1.0 + k4 * r2 + k5 * r4 + k6 * r6
-        )
+        radial = (1.0 + k1 * r2 + k2 * r4 + k3 * r6) / (1.0 + k4 * r2 + k5 * r4 + k6 * r6)
         xd = x * radial + 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x) + s1 * r2 + s2 * r4
         yd = y * radial + p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y + s3 * r2 + s4 * r4
         out = np.column_stack([xd, yd])
@@ -536,9 +522,7 @@ class Camera:
         """
         p, single = _points(uv, 2, "uv")
         u, v = p[:, 0], p[:, 1]
-        mask = (
-            (u >= -0.5) & (u < self.width - 0.5) & (v >= -0.5) & (v < self.height - 0.5)
-        )
+        mask = (u >= -0.5) & (u < self.width - 0.5) & (v >= -0.5) & (v < self.height - 0.5)
         return mask[0] if single else mask
 
     # ---- helpers
@@ -563,9 +547,7 @@ class Camera:
             r2 = x * x + y * y
             r4 = r2 * r2
             r6 = r4 * r2
-            inv_radial = (1.0 + k4 * r2 + k5 * r4 + k6 * r6) / (
-                1.0 + k1 * r2 + k2 * r4 + k3 * r6
-            )
+            inv_radial = (1.0 + k4 * r2 + k5 * r4 + k6 * r6) / (1.0 + k1 * r2 + k2 * r4 + k3 * r6)
             dx = 2.0 * p1 * x * y + p2 * (r2 + 2.0 * x * x) + s1 * r2 + s2 * r4
             dy = p1 * (r2 + 2.0 * y * y) + 2.0 * p2 * x * y + s3 * r2 + s4 * r4
             x = (x0 - dx) * inv_radial
@@ -584,9 +566,7 @@ _SENSOR_FITS: tuple[str, ...] = ("HORIZONTAL", "VERTICAL")
 def _matrix4(value: Any) -> tuple[tuple[float, ...], ...]:
     m = np.asarray(value, dtype=np.float64)
     if m.shape != (4, 4) or not np.all(np.isfinite(m)):
-        raise ValueError(
-            f"matrix_world must be a finite 4x4 matrix, got shape {m.shape}"
-        )
+        raise ValueError(f"matrix_world must be a finite 4x4 matrix, got shape {m.shape}")
     return tuple(tuple(float(v) for v in row) for row in m)
 
 
@@ -626,20 +606,14 @@ class BlenderCameraParams:
 
     def __post_init__(self) -> None:
         if self.sensor_fit not in _SENSOR_FITS:
-            raise ValueError(
-                f"sensor_fit must be one of {_SENSOR_FITS}, got {self.sensor_fit!r}"
-            )
+            raise ValueError(f"sensor_fit must be one of {_SENSOR_FITS}, got {self.sensor_fit!r}")
         if min(self.pixel_aspect_x, self.pixel_aspect_y) < 1.0:
             raise ValueError(
                 f"Blender needs pixel aspects >= 1, got {self.pixel_aspect_x}, {self.pixel_aspect_y}"
             )
         object.__setattr__(self, "matrix_world", _matrix4(self.matrix_world))
-        object.__setattr__(
-            self, "resolution_x", _positive_int(self.resolution_x, "resolution_x")
-        )
-        object.__setattr__(
-            self, "resolution_y", _positive_int(self.resolution_y, "resolution_y")
-        )
+        object.__setattr__(self, "resolution_x", _positive_int(self.resolution_x, "resolution_x"))
+        object.__setattr__(self, "resolution_y", _positive_int(self.resolution_y, "resolution_y"))
 
 
 def to_blender(
@@ -661,9 +635,7 @@ def to_blender(
         ValueError: the camera has skew (K[0, 1] != 0), or a bad `sensor_fit`.
     """
     if sensor_fit not in _SENSOR_FITS:
-        raise ValueError(
-            f"sensor_fit must be one of {_SENSOR_FITS}, got {sensor_fit!r}"
-        )
+        raise ValueError(f"sensor_fit must be one of {_SENSOR_FITS}, got {sensor_fit!r}")
     if camera.K[0, 1] != 0.0:
         raise ValueError(
             f"camera {camera.name!r}: Blender cannot render skew, K[0, 1] = {camera.K[0, 1]}"

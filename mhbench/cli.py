@@ -136,12 +136,9 @@ def verify(
     from mhbench.dataset import verify_dataset
 
     report = verify_dataset(dataset)
-    if report.ok:
-        typer.echo(f"ok: {dataset}")
-        return
-    lines = [f"{dataset}: {len(report.problems)} problem(s):"]
-    lines += [f"  {p.path}: {p.message}" for p in report.problems]
-    raise MhbenchError("\n".join(lines))
+    if not report.ok:
+        raise MhbenchError(str(report))
+    typer.echo(f"ok: {dataset}")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -20,9 +20,7 @@ from mhbench.calibration import (
 from mhbench.camera import Camera
 from mhbench.errors import UserInputError
 
-K = np.array(
-    [[812.123456789, 0.0, 331.1 / 3], [0.0, 790.0 + 1e-9, 244.75], [0.0, 0.0, 1.0]]
-)
+K = np.array([[812.123456789, 0.0, 331.1 / 3], [0.0, 790.0 + 1e-9, 244.75], [0.0, 0.0, 1.0]])
 
 
 def _cameras() -> list[Camera]:
@@ -63,9 +61,7 @@ def test_json_round_trip_is_exact_and_deterministic(tmp_path: Path) -> None:
     document = json.loads(first)
     assert document["format"] == "mhbench-calibration" and document["version"] == 1
     assert list(document["cameras"][0]) == sorted(document["cameras"][0])
-    assert [p.name for p in tmp_path.iterdir()] == [
-        "calibration.json"
-    ]  # no temp file left
+    assert [p.name for p in tmp_path.iterdir()] == ["calibration.json"]  # no temp file left
     assert path.stat().st_mode & 0o777 == 0o644
     assert read_calibration(path) == back
 
@@ -128,9 +124,7 @@ def _valid_json() -> dict[str, object]:
         (lambda d: d["cameras"].append(dict(d["cameras"][0])), "repeated: ['cam0']"),
     ],
 )
-def test_json_errors_name_file_and_key(
-    tmp_path: Path, edit: object, expected: str
-) -> None:
+def test_json_errors_name_file_and_key(tmp_path: Path, edit: object, expected: str) -> None:
     document = _valid_json()
     edit(document)  # type: ignore[operator]
     path = tmp_path / "calib.json"
@@ -144,7 +138,7 @@ def test_json_errors_name_file_and_key(
 def test_json_not_json(tmp_path: Path) -> None:
     path = tmp_path / "calib.json"
     path.write_text("{ nope")
-    with pytest.raises(UserInputError, match="calib.json: not valid JSON"):
+    with pytest.raises(UserInputError, match=r"calib\.json: not valid JSON"):
         read_calibration(path)
     with pytest.raises(UserInputError, match="cannot read"):
         read_calibration(tmp_path / "missing.json")
@@ -163,9 +157,7 @@ def test_cv2_reads_what_we_write(tmp_path: Path, suffix: str, index: int) -> Non
     try:
         assert fs.isOpened()
         assert np.array_equal(fs.getNode("camera_matrix").mat(), cam.K)
-        assert np.array_equal(
-            fs.getNode("distortion_coefficients").mat().ravel(), cam.dist
-        )
+        assert np.array_equal(fs.getNode("distortion_coefficients").mat().ravel(), cam.dist)
         assert np.array_equal(fs.getNode("R").mat(), cam.R)
         assert np.array_equal(fs.getNode("t").mat().ravel(), cam.t)
         assert int(fs.getNode("image_width").real()) == cam.width
@@ -285,9 +277,7 @@ def test_reads_opencv4_yaml(tmp_path: Path) -> None:
     assert cam.fx == 800.0 and cam.cx == 319.5
     np.testing.assert_allclose(cam.dist, [-0.1, 0.01, 0.0, 0.0], rtol=1e-7)
     assert cam.t.tolist() == [0.0, 0.0, 2.5]
-    fs = cv2.FileStorage(
-        str(path), cv2.FILE_STORAGE_READ
-    )  # the fixture is genuine FileStorage
+    fs = cv2.FileStorage(str(path), cv2.FILE_STORAGE_READ)  # the fixture is genuine FileStorage
     assert np.array_equal(fs.getNode("K").mat(), cam.K)
     fs.release()
 
@@ -404,22 +394,16 @@ def test_opencv_errors_name_file_and_key(
 
 def test_opencv_syntax_errors(tmp_path: Path) -> None:
     path = _yaml(tmp_path, "K: [ 1, 2\n")
-    with pytest.raises(
-        UserInputError, match=r"calib.yml: not valid OpenCV YAML \(line"
-    ):
+    with pytest.raises(UserInputError, match=r"calib.yml: not valid OpenCV YAML \(line"):
         read_calibration(path)
     xml = tmp_path / "calib.xml"
     xml.write_text("<opencv_storage><K>")
-    with pytest.raises(UserInputError, match="calib.xml: not valid XML"):
+    with pytest.raises(UserInputError, match=r"calib\.xml: not valid XML"):
         read_calibration(xml)
     xml.write_text("<other/>")
-    with pytest.raises(
-        UserInputError, match="calib.xml: expected an <opencv_storage> root"
-    ):
+    with pytest.raises(UserInputError, match=r"calib\.xml: expected an <opencv_storage> root"):
         read_calibration(xml)
-    with pytest.raises(
-        UserInputError, match=r"calib.txt: unknown calibration file type '.txt'"
-    ):
+    with pytest.raises(UserInputError, match=r"calib.txt: unknown calibration file type '.txt'"):
         read_calibration(tmp_path / "calib.txt")
 
 

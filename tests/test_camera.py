@@ -104,9 +104,7 @@ def test_arrays_are_read_only_float64_copies() -> None:
     assert cam.t.shape == (3,) and cam.dist.dtype == np.float64
     for a in (cam.K, cam.dist, cam.R, cam.t):
         assert not a.flags.writeable
-    assert cam == Camera(
-        K=K0, dist=[0.1, 0, 0, 0], R=np.eye(3), t=[0, 0, 1], width=64, height=48
-    )
+    assert cam == Camera(K=K0, dist=[0.1, 0, 0, 0], R=np.eye(3), t=[0, 0, 1], width=64, height=48)
     assert hash(cam) == hash(cam.with_name("camera"))
     assert cam != cam.with_name("other")
 
@@ -170,9 +168,7 @@ def test_project_without_distortion_is_pinhole() -> None:
     cam = _camera(DIST["8 rational"])
     X = _points_in_front(cam, 50, rng)
     h = np.column_stack([X, np.ones(len(X))]) @ cam.P.T
-    np.testing.assert_allclose(
-        cam.project(X, distort=False), h[:, :2] / h[:, 2:], atol=1e-9
-    )
+    np.testing.assert_allclose(cam.project(X, distort=False), h[:, :2] / h[:, 2:], atol=1e-9)
 
 
 def test_project_shapes_and_points_behind() -> None:
@@ -185,12 +181,8 @@ def test_project_shapes_and_points_behind() -> None:
     assert uv.shape == (2, 2)
     assert np.all(np.isfinite(uv[0])) and np.all(np.isnan(uv[1]))
     assert cam.in_image(uv).tolist() == [True, False]
-    at_origin = Camera(
-        K=K0, dist=DIST["5"], R=np.eye(3), t=np.zeros(3), width=640, height=480
-    )
-    assert np.all(
-        np.isnan(at_origin.project(np.array([[1.0, 2.0, 0.0], [0.0, 0.0, -1.0]])))
-    )
+    at_origin = Camera(K=K0, dist=DIST["5"], R=np.eye(3), t=np.zeros(3), width=640, height=480)
+    assert np.all(np.isnan(at_origin.project(np.array([[1.0, 2.0, 0.0], [0.0, 0.0, -1.0]]))))
     with pytest.raises(ValueError, match="shape"):
         cam.project(np.zeros((4, 2)))
 
@@ -227,9 +219,7 @@ def test_undistort_inverts_project_and_matches_cv2(dist_name: str) -> None:
         atol=1e-7,
     )
     criteria = (cv2.TERM_CRITERIA_COUNT, 20, 0.0)
-    expected = cv2.undistortPoints(
-        uv.reshape(-1, 1, 2), cam.K, cam.dist, criteria=criteria
-    )[:, 0]
+    expected = cv2.undistortPoints(uv.reshape(-1, 1, 2), cam.K, cam.dist, criteria=criteria)[:, 0]
     np.testing.assert_allclose(xy, expected, atol=1e-6)
 
 
@@ -291,9 +281,7 @@ def test_rotation_to_rvec_matches_cv2(angle: float) -> None:
         elif angle >= math.pi - 1e-3:
             # near pi, +axis*theta and -axis*theta are (almost) the same rotation;
             # OpenCV may pick either sign there.
-            assert (
-                min(np.abs(ours - cv_rvec).max(), np.abs(ours + cv_rvec).max()) < 1e-6
-            )
+            assert min(np.abs(ours - cv_rvec).max(), np.abs(ours + cv_rvec).max()) < 1e-6
             assert abs(np.linalg.norm(ours) - angle) < 1e-9
         else:  # OpenCV snaps tiny angles to 0; ours keeps them
             np.testing.assert_allclose(ours, rvec, atol=1e-15)
@@ -304,9 +292,7 @@ def test_from_rvec() -> None:
     cam = Camera.from_rvec(
         [0.1, -0.2, 0.3], [[0.5], [0.1], [3.0]], K=K0, width=640, height=480, name="a"
     )
-    np.testing.assert_allclose(
-        cam.R, cv2.Rodrigues(np.array([0.1, -0.2, 0.3]))[0], atol=1e-15
-    )
+    np.testing.assert_allclose(cam.R, cv2.Rodrigues(np.array([0.1, -0.2, 0.3]))[0], atol=1e-15)
     np.testing.assert_allclose(cam.rvec, [0.1, -0.2, 0.3], atol=1e-15)
     assert cam.t.tolist() == [0.5, 0.1, 3.0] and cam.name == "a" and cam.dist.size == 0
 
@@ -361,9 +347,7 @@ def test_look_at_errors() -> None:
 
 def test_intrinsics_from_hfov() -> None:
     K = intrinsics_from_hfov(math.radians(90.0), 640, 480)
-    np.testing.assert_allclose(
-        K, [[320.0, 0.0, 319.5], [0.0, 320.0, 239.5], [0.0, 0.0, 1.0]]
-    )
+    np.testing.assert_allclose(K, [[320.0, 0.0, 319.5], [0.0, 320.0, 239.5], [0.0, 0.0, 1.0]])
     cam = Camera(K=K, dist=(), R=np.eye(3), t=np.zeros(3), width=640, height=480)
     # the left and right image edges (-0.5 and W-0.5) are at +-45 degrees
     np.testing.assert_allclose(
@@ -380,9 +364,7 @@ def test_scaled_keeps_pixel_centres(factor: float) -> None:
     small = cam.scaled(factor)
     assert (small.width, small.height) == (round(640 * factor), round(480 * factor))
     X = _points_in_front(cam, 100, rng)
-    np.testing.assert_allclose(
-        small.project(X), (cam.project(X) + 0.5) * factor - 0.5, atol=1e-9
-    )
+    np.testing.assert_allclose(small.project(X), (cam.project(X) + 0.5) * factor - 0.5, atol=1e-9)
     assert small.name == cam.name and np.array_equal(small.dist, cam.dist)
 
 
@@ -433,11 +415,7 @@ def test_blender_round_trip(camera: Camera, fit: str, sensor: float) -> None:
     assert _rel_close(back.K, camera.K), (back.K, camera.K)
     assert _rel_close(back.R, camera.R)
     assert _rel_close(back.t, camera.t)
-    assert (
-        back.width == camera.width
-        and back.height == camera.height
-        and back.dist.size == 0
-    )
+    assert back.width == camera.width and back.height == camera.height and back.dist.size == 0
 
 
 def test_to_blender_hand_computed() -> None:
@@ -462,12 +440,8 @@ def test_blender_matrix_world_places_the_camera() -> None:
     cam = _camera()
     M = np.array(to_blender(cam).matrix_world)
     np.testing.assert_allclose(M[:3, 3], cam.center, atol=1e-12)
-    np.testing.assert_allclose(
-        -M[:3, 2], cam.R[2], atol=1e-12
-    )  # Blender looks down local -Z
-    np.testing.assert_allclose(
-        M[:3, 1], -cam.R[1], atol=1e-12
-    )  # Blender +Y is image up
+    np.testing.assert_allclose(-M[:3, 2], cam.R[2], atol=1e-12)  # Blender looks down local -Z
+    np.testing.assert_allclose(M[:3, 1], -cam.R[1], atol=1e-12)  # Blender +Y is image up
 
 
 def test_blender_errors() -> None:

@@ -12,8 +12,19 @@ import pandas as pd
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from tiny_dataset import (
+    CAMERA_NAMES,
+    FPS,
+    N_FRAMES,
+    SCENARIO_TEXT,
+    H,
+    W,
+    make_cameras,
+    make_image,
+    make_tables,
+    write_dataset,
+)
 
-from mhbench.camera import Camera
 from mhbench.dataset import (
     EVENTS,
     FORMAT_VERSION,
@@ -34,154 +45,6 @@ from mhbench.dataset import (
 from mhbench.dataset.atomic import atomic_path, atomic_write_bytes
 from mhbench.dataset.tableio import format_csv, parse_csv, validate_dataframe
 from mhbench.errors import MhbenchError, UserInputError
-
-W, H = 32, 24
-FPS = 10.0
-N_FRAMES = 3
-CAMERA_NAMES = ("cam0", "cam1")
-
-
-def make_cameras() -> list[Camera]:
-    K = np.array([[30.0, 0.0, 15.5], [0.0, 31.0, 11.5], [0.0, 0.0, 1.0]])
-    rz = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
-    return [
-        Camera(
-            K=K,
-            dist=np.zeros(0),
-            R=np.eye(3),
-            t=np.array([0.0, 0.0, 5.0]),
-            width=W,
-            height=H,
-            name="cam0",
-        ),
-        Camera(
-            K=K,
-            dist=np.array([0.01, -0.002, 0.0, 0.0, 0.0]),
-            R=rz,
-            t=np.array([0.1, 0.2, 4.0]),
-            width=W,
-            height=H,
-            name="cam1",
-        ),
-    ]
-
-
-def make_image(camera: int, frame: int) -> np.ndarray:
-    rng = np.random.default_rng(100 * camera + frame)
-    return rng.integers(0, 256, size=(H, W, 3), dtype=np.uint8)
-
-
-def make_tables() -> dict[str, pd.DataFrame]:
-    traj_rows = []
-    for f in range(N_FRAMES):
-        for tid in (2, 1):  # deliberately unsorted
-            traj_rows.append(
-                {
-                    "frame": f,
-                    "time": f / FPS,
-                    "target_id": tid,
-                    "x": 0.1 * f + tid,
-                    "y": -0.2 * tid,
-                    "z": 0.9,
-                    "foot_x": 0.1 * f + tid,
-                    "foot_y": -0.2 * tid,
-                    "yaw": 0.3 * tid - math.pi / 2,
-                    "vx": 1.0,
-                    "vy": 0.0,
-                    "vz": 0.0,
-                    "width": 0.5,
-                    "depth": 0.3,
-                    "height": 1.8,
-                }
-            )
-    vis_rows = []
-    for f in range(N_FRAMES):
-        for cam in CAMERA_NAMES:
-            for tid in (1, 2):
-                occluded = cam == "cam1" and tid == 2 and f == 1
-                vis_rows.append(
-                    {
-                        "frame": f,
-                        "camera": cam,
-                        "target_id": tid,
-                        "visible_px": 0 if occluded else 40 + f,
-                        "full_px": 50,
-                        "in_frame_fraction": 1.0,
-                        "visible_fraction": 0.0 if occluded else (40 + f) / 50,
-                        "bbox_x0": math.nan if occluded else 3.0,
-                        "bbox_y0": math.nan if occluded else 4.0,
-                        "bbox_x1": math.nan if occluded else 10.5,
-                        "bbox_y1": math.nan if occluded else 20.25,
-                    }
-                )
-    light_rows = [
-        {
-            "frame": f,
-            "camera": cam,
-            "condition": "good" if f < 2 else "insufficient",
-            "light_level": 1.0 if f < 2 else 0.1,
-            "mean_v": 120.5 if f < 2 else 12.0,
-        }
-        for f in range(N_FRAMES)
-        for cam in CAMERA_NAMES
-    ]
-    events = [
-        {
-            "kind": "light_change",
-            "target_id": NO_TARGET,
-            "camera": NO_CAMERA,
-            "start_frame": 2,
-            "end_frame": 2,
-        },
-        {
-            "kind": "occlusion",
-            "target_id": 2,
-            "camera": "cam1",
-            "start_frame": 1,
-            "end_frame": 1,
-        },
-        {
-            "kind": "entry",
-            "target_id": 1,
-            "camera": NO_CAMERA,
-            "start_frame": 0,
-            "end_frame": 0,
-        },
-    ]
-    return {
-        "trajectories": pd.DataFrame(traj_rows),
-        "visibility": pd.DataFrame(vis_rows),
-        "lighting": pd.DataFrame(light_rows),
-        "events": pd.DataFrame(events),
-    }
-
-
-SCENARIO_TEXT = "name: tiny\nseed: 7\ncameras: 2\n"
-
-
-def write_dataset(root: Path, **finalize_kw: object) -> dict[str, pd.DataFrame]:
-    """Write the tiny dataset at ``root``; returns the tables as the writer wrote them."""
-    written = {}
-    with DatasetWriter(root) as w:
-        w.write_scenario_yaml(SCENARIO_TEXT)
-        w.write_calibration(make_cameras())
-        for c, cam in enumerate(CAMERA_NAMES):
-            for f in range(N_FRAMES):
-                w.write_frame(cam, f, make_image(c, f))
-            w.write_background(cam, "on", make_image(c, 50))
-            w.write_background(cam, "off", np.zeros((H, W, 3), np.uint8))
-        for name, df in make_tables().items():
-            written[name] = w.write_table(name, df)
-        kw = {
-            "seed": 7,
-            "fps": FPS,
-            "n_frames": N_FRAMES,
-            "blender_version": "5.3.0",
-            "mhbench_version": "0.1.0",
-        }
-        kw.update(finalize_kw)
-        w.finalize(**kw)  # type: ignore[arg-type]
-    return written
 
 
 @pytest.fixture
@@ -222,16 +85,12 @@ def test_round_trip_tables(tmp_path: Path) -> None:
             table.sort_values(list(schema.key), kind="mergesort", ignore_index=True)
         )
     # floats survive exactly, NaN included
-    source = make_tables()["trajectories"].sort_values(
-        ["frame", "target_id"], ignore_index=True
-    )
+    source = make_tables()["trajectories"].sort_values(["frame", "target_id"], ignore_index=True)
     assert np.array_equal(ds.trajectories()["yaw"].to_numpy(), source["yaw"].to_numpy())
     vis = ds.visibility()
     assert vis["bbox_x0"].isna().sum() == 1
     events = ds.events()
-    assert events.loc[events.kind == "light_change", "target_id"].tolist() == [
-        NO_TARGET
-    ]
+    assert events.loc[events.kind == "light_change", "target_id"].tolist() == [NO_TARGET]
     assert events.loc[events.kind == "light_change", "camera"].tolist() == [NO_CAMERA]
 
 
@@ -251,9 +110,7 @@ def test_round_trip_frames_and_cameras(dataset_root: Path) -> None:
     views = list(ds.multiview_frames())
     assert [v.index for v in views] == [0, 1, 2]
     assert [v.time for v in views] == [0.0, 0.1, 0.2]
-    assert all(
-        isinstance(v, MultiViewFrame) and v.camera_names == CAMERA_NAMES for v in views
-    )
+    assert all(isinstance(v, MultiViewFrame) and v.camera_names == CAMERA_NAMES for v in views)
     assert np.array_equal(views[1].images["cam1"], make_image(1, 1))
     assert [v.index for v in ds.multiview_frames(start=1, stop=2)] == [1]
 
@@ -262,11 +119,7 @@ def test_manifest_contents(dataset_root: Path) -> None:
     manifest = json.loads((dataset_root / "manifest.json").read_text())
     assert manifest["format_version"] == FORMAT_VERSION == "1.0"
     assert manifest["cameras"] == list(CAMERA_NAMES)
-    assert (
-        manifest["fps"] == FPS
-        and manifest["n_frames"] == N_FRAMES
-        and manifest["seed"] == 7
-    )
+    assert manifest["fps"] == FPS and manifest["n_frames"] == N_FRAMES and manifest["seed"] == 7
     assert list(manifest["files"]) == sorted(manifest["files"])
     assert set(manifest["files"]) == set(all_files(dataset_root)) - {"manifest.json"}
     assert "frames/cam1/000002.png" in manifest["files"]
@@ -291,9 +144,7 @@ def test_import_does_not_load_cv2() -> None:
     import subprocess
 
     code = "import sys, mhbench.dataset; print('cv2' in sys.modules)"
-    out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, check=True
-    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
 
 
@@ -328,17 +179,13 @@ def test_failed_frame_encoding_leaves_no_file(
     with pytest.raises(RuntimeError, match="encoder died"):
         w.write_frame("cam0", 0, make_image(0, 5))
     folder = w.staging / "frames" / "cam0"
-    assert sorted(p.name for p in folder.iterdir()) == [
-        "000000.png"
-    ]  # no partial, no temp file
+    assert sorted(p.name for p in folder.iterdir()) == ["000000.png"]  # no partial, no temp file
     assert w.frame_path("cam0", 0).read_bytes() == before  # the old file is intact
     w.abort()
     assert not w.staging.exists() and not (tmp_path / "ds").exists()
 
 
-def test_failed_table_write_leaves_no_file(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_failed_table_write_leaves_no_file(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     w = DatasetWriter(tmp_path / "ds")
 
     def broken_format(schema: object, table: pd.DataFrame) -> bytes:
@@ -462,16 +309,11 @@ def test_verify_reports_every_problem(dataset_root: Path) -> None:
         by_path.setdefault(p.path, []).append(p.message)
     # the corrupted frame
     assert any(
-        "differs from" in m and "changed after" in m
-        for m in by_path["frames/cam1/000001.png"]
+        "differs from" in m and "changed after" in m for m in by_path["frames/cam1/000001.png"]
     ), text
     # the missing table
-    assert "required table events is missing" in by_path["ground_truth/events.csv"], (
-        text
-    )
-    assert (
-        "listed in manifest.json but missing" in by_path["ground_truth/events.csv"]
-    ), text
+    assert "required table events is missing" in by_path["ground_truth/events.csv"], text
+    assert "listed in manifest.json but missing" in by_path["ground_truth/events.csv"], text
     # the wrong column name
     lighting_msgs = by_path["ground_truth/lighting.csv"]
     assert any("missing column 'mean_v'" in m for m in lighting_msgs), text
@@ -497,18 +339,12 @@ def test_verify_reports_values_frames_and_extra_files(dataset_root: Path) -> Non
         "ground_truth/visibility.csv: line 4, column visible_fraction: 1.5 is outside the allowed range [0, 1]"
         in text
     )
-    assert (
-        "ground_truth/visibility.csv: line 5, column frame: 'x0' is not an integer"
-        in text
-    )
+    assert "ground_truth/visibility.csv: line 5, column frame: 'x0' is not an integer" in text
     assert (
         "ground_truth/lighting.csv: line 6, column condition: 'dim' is not one of insufficient|good|saturated"
         in text
     )
-    assert (
-        "frames/cam0: 1 frame(s) missing: 000001 (expected 000000.png to 000002.png)"
-        in text
-    )
+    assert "frames/cam0: 1 frame(s) missing: 000001 (expected 000000.png to 000002.png)" in text
     assert "frames/cam0: 1 frame(s) beyond n_frames = 3: 000007" in text
     assert "frames/cam0/000007.png: not a PNG file" in text
     assert "frames/cam0/000007.png: present but not listed in manifest.json" in text
@@ -527,10 +363,7 @@ def test_verify_cross_table_checks(tmp_path: Path) -> None:
     report = verify_dataset(root, check_hashes=False)
     text = "\n".join(str(p) for p in report.problems)
     assert "line 2: frame=0, time=0.5 breaks the rule time == frame / fps" in text
-    assert (
-        "ground_truth/lighting.csv: 1 row(s) missing, first: (frame=2, camera='cam1')"
-        in text
-    )
+    assert "ground_truth/lighting.csv: 1 row(s) missing, first: (frame=2, camera='cam1')" in text
 
 
 def test_verify_not_a_dataset(tmp_path: Path) -> None:
@@ -538,9 +371,7 @@ def test_verify_not_a_dataset(tmp_path: Path) -> None:
     text = "\n".join(str(p) for p in report.problems)
     assert "manifest.json: missing" in text
     assert "calibration.json: missing" in text
-    assert (
-        "ground_truth/trajectories.csv: required table trajectories is missing" in text
-    )
+    assert "ground_truth/trajectories.csv: required table trajectories is missing" in text
     assert not verify_dataset(tmp_path / "nope").ok
 
 
@@ -605,10 +436,7 @@ def test_write_table_lists_every_problem(tmp_path: Path) -> None:
     message = str(info.value)
     assert "missing column 'full_px'" in message
     assert "unexpected column 'full'" in message
-    assert (
-        "row 2: bbox_x0=3.0, bbox_y0=4.0, bbox_x1=nan, bbox_y1=20.25 breaks the rule"
-        in message
-    )
+    assert "row 2: bbox_x0=3.0, bbox_y0=4.0, bbox_x1=nan, bbox_y1=20.25 breaks the rule" in message
     w.abort()
 
 
@@ -624,10 +452,7 @@ def test_row_rules(tmp_path: Path) -> None:
         "row 0: kind='light_change', target_id=3 breaks the rule target_id is -1 exactly when kind is light_change"
         in message
     )
-    assert (
-        "row 1: start_frame=5, end_frame=1 breaks the rule start_frame <= end_frame"
-        in message
-    )
+    assert "row 1: start_frame=5, end_frame=1 breaks the rule start_frame <= end_frame" in message
     vis = make_tables()["visibility"]
     vis = pd.concat([vis, vis.iloc[[3]]], ignore_index=True)
     with pytest.raises(
@@ -673,12 +498,8 @@ def test_format_doc_matches_schemas() -> None:
         heading = "### " + schema.relpath
         assert heading in doc, heading
         section = doc.split(heading, 1)[1].split("\n#", 1)[0]
-        rows = [
-            line.split("|") for line in section.splitlines() if line.startswith("| `")
-        ]
-        documented = [
-            (r[1].strip().strip("`"), r[2].strip(), r[3].strip()) for r in rows
-        ]
+        rows = [line.split("|") for line in section.splitlines() if line.startswith("| `")]
+        documented = [(r[1].strip().strip("`"), r[2].strip(), r[3].strip()) for r in rows]
         declared = [(c.name, c.kind, c.unit) for c in schema.columns]
         assert documented == declared, schema.name
         assert ", ".join(schema.key) in section, schema.name
@@ -696,12 +517,8 @@ def test_predictions_round_trip(tmp_path: Path) -> None:
     )
     written = write_predictions(df, tmp_path / "predictions.csv")
     assert written["frame"].tolist() == [0, 1]
-    pd.testing.assert_frame_equal(
-        read_predictions(tmp_path / "predictions.csv"), written
-    )
-    (tmp_path / "p2.csv").write_text(
-        "target_id,frame,x,y,z,confidence\n1,0,0.5,0.5,1e-3,0.9\n"
-    )
+    pd.testing.assert_frame_equal(read_predictions(tmp_path / "predictions.csv"), written)
+    (tmp_path / "p2.csv").write_text("target_id,frame,x,y,z,confidence\n1,0,0.5,0.5,1e-3,0.9\n")
     read = read_predictions(tmp_path / "p2.csv")
     assert list(read.columns) == ["frame", "target_id", "x", "y", "z", "confidence"]
     assert read["z"].tolist() == [0.001]
@@ -718,9 +535,7 @@ def test_predictions_round_trip(tmp_path: Path) -> None:
 
 def test_open_refuses_folder_without_manifest(tmp_path: Path) -> None:
     (tmp_path / "frames").mkdir()
-    with pytest.raises(
-        UserInputError, match=r"is not an mhbench dataset: no manifest.json"
-    ):
+    with pytest.raises(UserInputError, match=r"is not an mhbench dataset: no manifest.json"):
         Dataset.open(tmp_path)
     with pytest.raises(UserInputError, match="no such dataset folder"):
         Dataset.open(tmp_path / "missing")
@@ -736,14 +551,9 @@ def test_open_refuses_other_major_version(dataset_root: Path) -> None:
         Dataset.open(dataset_root)
     message = str(info.value)
     assert "manifest.json" in message
-    assert (
-        "format_version 2.0 is not supported" in message
-        and "reads format 1.x" in message
-    )
+    assert "format_version 2.0 is not supported" in message and "reads format 1.x" in message
     report = verify_dataset(dataset_root)
-    assert any(
-        "format_version 2.0 is not supported" in p.message for p in report.problems
-    )
+    assert any("format_version 2.0 is not supported" in p.message for p in report.problems)
 
 
 def test_open_accepts_newer_minor_version(dataset_root: Path) -> None:
@@ -761,26 +571,20 @@ def test_open_accepts_newer_minor_version(dataset_root: Path) -> None:
 
 def test_reader_errors(dataset_root: Path) -> None:
     ds = Dataset.open(dataset_root)
-    with pytest.raises(
-        UserInputError, match="no camera 'cam9'; cameras are cam0, cam1"
-    ):
+    with pytest.raises(UserInputError, match="no camera 'cam9'; cameras are cam0, cam1"):
         ds.read_frame("cam9", 0)
-    with pytest.raises(UserInputError, match="frame 3 is out of range 0..2"):
+    with pytest.raises(UserInputError, match=r"frame 3 is out of range 0\.\.2"):
         ds.read_frame("cam0", 3)
     with pytest.raises(UserInputError, match=r"states available: off, on"):
         ds.background("cam0", "dim")
-    (dataset_root / "frames" / "cam0" / "000000.png").write_bytes(
-        b"\x89PNG\r\n\x1a\ngarbage"
-    )
+    (dataset_root / "frames" / "cam0" / "000000.png").write_bytes(b"\x89PNG\r\n\x1a\ngarbage")
     with pytest.raises(UserInputError, match="corrupt"):
         ds.read_frame("cam0", 0)
 
 
 def test_writer_input_errors(tmp_path: Path) -> None:
     w = DatasetWriter(tmp_path / "ds")
-    with pytest.raises(
-        UserInputError, match=r"expected an \(H, W, 3\) uint8 BGR image"
-    ):
+    with pytest.raises(UserInputError, match=r"expected an \(H, W, 3\) uint8 BGR image"):
         w.write_frame("cam0", 0, np.zeros((H, W), np.uint8))
     with pytest.raises(UserInputError, match="expected an int"):
         w.write_frame("cam0", 1.0, make_image(0, 0))  # type: ignore[arg-type]
@@ -798,9 +602,7 @@ def test_writer_input_errors(tmp_path: Path) -> None:
 
 
 @settings(max_examples=200, deadline=None)
-@given(
-    st.lists(st.floats(allow_nan=False, allow_infinity=False), min_size=1, max_size=20)
-)
+@given(st.lists(st.floats(allow_nan=False, allow_infinity=False), min_size=1, max_size=20))
 def test_floats_round_trip_exactly(values: list[float]) -> None:
     df = pd.DataFrame(
         {
@@ -817,7 +619,5 @@ def test_floats_round_trip_exactly(values: list[float]) -> None:
     back, problems = parse_csv(PREDICTIONS, data)
     assert back is not None and not problems
     assert back["x"].tolist() == values  # exact, -0.0 == 0.0 aside
-    assert np.array_equal(
-        np.signbit(back["x"].to_numpy()), np.signbit(np.array(values))
-    )
+    assert np.array_equal(np.signbit(back["x"].to_numpy()), np.signbit(np.array(values)))
     assert format_csv(PREDICTIONS, back) == data

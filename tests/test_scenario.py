@@ -81,7 +81,7 @@ def test_paper_lab_matches_the_paper() -> None:
 def test_defaults_are_filled_in() -> None:
     s = load_scenario(builtin_path("smoke")).scenario
     assert s.n_frames == 15
-    assert [f.size for f in s.room.furniture][0] == (1.6, 0.8, 0.75)
+    assert next(f.size for f in s.room.furniture) == (1.6, 0.8, 0.75)
     assert all(light.name for light in s.lights)
     assert s.render.engine == "cycles" and s.render.samples == 4
 
@@ -161,7 +161,10 @@ def test_sweep_variant_errors_name_the_variant(tmp_path: Path) -> None:
     p.write_text("extends: smoke\nname: s\nsweep: {grid: {fps: [15, -1]}}\n")
     with pytest.raises(ScenarioError) as info:
         load_scenarios(p)
-    assert "sweep.yaml:3:16: fps: expected a value greater than 0.0, got -1 (in the sweep variant fps=-1)." in str(info.value)
+    assert (
+        "sweep.yaml:3:16: fps: expected a value greater than 0.0, got -1 (in the sweep variant fps=-1)."
+        in str(info.value)
+    )
 
 
 def _factors(schedule: list[dict], times: list[float], duration: float = 20.0) -> np.ndarray:
@@ -188,7 +191,9 @@ def test_light_presets_give_the_expected_factors() -> None:
         [{"type": "keyframe", "time_s": 2, "factor": 3.0, "interpolation": "linear"}], [0, 1, 2, 5]
     )
     assert np.allclose(lin, [1, 2, 3, 3])
-    step = _factors([{"type": "keyframe", "time_s": 2, "factor": 3.0, "interpolation": "step"}], [1.9, 2])
+    step = _factors(
+        [{"type": "keyframe", "time_s": 2, "factor": 3.0, "interpolation": "step"}], [1.9, 2]
+    )
     assert step.tolist() == [1, 3]
     on = _factors([{"type": "switch_on", "at_s": 3}], [0, 2.9, 3, 4])
     assert on.tolist() == [0, 0, 1, 1]
@@ -205,12 +210,21 @@ def test_random_levels_are_seeded_and_bounded() -> None:
 
 def test_camera_from_an_opencv_file(tmp_path: Path) -> None:
     K = np.array([[500.0, 0, 330.2], [0, 498.0, 241.1], [0, 0, 1]])
-    cam = Camera.look_at((2.5, -2.5, 2.4), (0, 0, 1), K=K, width=640, height=480,
-                         dist=(0.01, -0.02, 0.001, 0.0005, 0.003), name="lab-cam")
+    cam = Camera.look_at(
+        (2.5, -2.5, 2.4),
+        (0, 0, 1),
+        K=K,
+        width=640,
+        height=480,
+        dist=(0.01, -0.02, 0.001, 0.0005, 0.003),
+        name="lab-cam",
+    )
     (tmp_path / "calib").mkdir()
     write_opencv_yaml(cam, tmp_path / "calib" / "cam.yml")
     p = tmp_path / "s.yaml"
-    p.write_text("extends: smoke\nname: from-file\ncameras:\n  - {from_file: calib/cam.yml, name: real}\n")
+    p.write_text(
+        "extends: smoke\nname: from-file\ncameras:\n  - {from_file: calib/cam.yml, name: real}\n"
+    )
     loaded = load_scenario(p)
     got = loaded.cameras()[0]
     assert got.name == "real"
@@ -229,7 +243,9 @@ def test_calibration_file_camera_outside_the_room(tmp_path: Path) -> None:
     write_opencv_yaml(cam, tmp_path / "far.yml")
     p = tmp_path / "s.yaml"
     p.write_text("extends: smoke\nname: far\ncameras:\n  - {from_file: far.yml}\n")
-    with pytest.raises(ScenarioError, match=r"s.yaml:4:6: cameras\[0\].from_file: the camera centre"):
+    with pytest.raises(
+        ScenarioError, match=r"s.yaml:4:6: cameras\[0\].from_file: the camera centre"
+    ):
         load_scenarios(p)
 
 
@@ -246,7 +262,7 @@ def test_textures_must_exist_inside_the_folder(tmp_path: Path) -> None:
     with pytest.raises(ScenarioError, match="resolves outside the scenario's folder"):
         load_scenarios(p)
     p.write_text("extends: smoke\nname: t\nroom: {floor: {type: texture, path: tex/none.png}}\n")
-    with pytest.raises(ScenarioError, match="file 'tex/none.png' not found"):
+    with pytest.raises(ScenarioError, match=r"file 'tex/none\.png' not found"):
         load_scenarios(p)
 
 

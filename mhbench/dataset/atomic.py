@@ -61,9 +61,7 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     fsync_dir(final.parent)
 
 
-def atomic_write_bytes(
-    path: str | os.PathLike[str], data: bytes | Callable[[], bytes]
-) -> None:
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes | Callable[[], bytes]) -> None:
     """Write ``data`` to ``path`` atomically (temp file, fsync, :func:`os.replace`).
 
     ``data`` may be a callable producing the bytes; if it raises, nothing is
@@ -87,19 +85,13 @@ class AtomicDirectory:
     aborts on an exception.
     """
 
-    def __init__(
-        self, final: str | os.PathLike[str], *, overwrite: bool = False
-    ) -> None:
+    def __init__(self, final: str | os.PathLike[str], *, overwrite: bool = False) -> None:
         self.final = Path(final)
         self.overwrite = overwrite
         if self.final.exists() and not overwrite:
-            raise UserInputError(
-                f"{self.final} already exists; pass overwrite=True to replace it"
-            )
+            raise UserInputError(f"{self.final} already exists; pass overwrite=True to replace it")
         self.final.parent.mkdir(parents=True, exist_ok=True)
-        self.path = self.final.with_name(
-            f".{self.final.name}.partial-{secrets.token_hex(4)}"
-        )
+        self.path = self.final.with_name(f".{self.final.name}.partial-{secrets.token_hex(4)}")
         self.path.mkdir()
         self._done = False
 

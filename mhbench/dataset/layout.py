@@ -66,9 +66,7 @@ def check_frame_index(frame: object) -> int:
         raise UserInputError(f"frame number {frame!r}: expected an int")
     value = int(frame)  # type: ignore[arg-type]
     if not 0 <= value < MAX_FRAMES:
-        raise UserInputError(
-            f"frame number {value}: expected 0 <= frame < {MAX_FRAMES}"
-        )
+        raise UserInputError(f"frame number {value}: expected 0 <= frame < {MAX_FRAMES}")
     return value
 
 
@@ -80,8 +78,7 @@ def frame_relpath(camera: str, frame: int) -> str:
 def background_relpath(camera: str, state: str) -> str:
     """``background/<camera>/<state>.png``: the empty scene under one lighting state."""
     return (
-        f"{BACKGROUND_DIR}/{check_name('camera', camera)}/"
-        f"{check_name('lighting state', state)}.png"
+        f"{BACKGROUND_DIR}/{check_name('camera', camera)}/{check_name('lighting state', state)}.png"
     )
 
 

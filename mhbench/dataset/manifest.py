@@ -102,9 +102,7 @@ class Manifest(BaseModel):
                 or any(part in ("", ".", "..") for part in path.split("/"))
                 or path == MANIFEST
             ):
-                raise ValueError(
-                    f"{path!r} is not a relative POSIX path inside the dataset"
-                )
+                raise ValueError(f"{path!r} is not a relative POSIX path inside the dataset")
             if _SHA256_RE.fullmatch(digest) is None:
                 raise ValueError(f"{path}: {digest!r} is not a lowercase hex sha256")
         return dict(sorted(v.items()))
@@ -131,9 +129,7 @@ def check_format_version(value: object, source: str) -> tuple[int, int]:
     try:
         major, minor = _parse_version(value)
     except ValueError as e:
-        raise UserInputError(
-            f"{source}: {e}; this mhbench reads format {FORMAT_VERSION}"
-        ) from None
+        raise UserInputError(f"{source}: {e}; this mhbench reads format {FORMAT_VERSION}") from None
     ours = _parse_version(FORMAT_VERSION)[0]
     if major != ours:
         raise UserInputError(
@@ -163,9 +159,7 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
     if not isinstance(raw, dict):
         raise UserInputError(f"{p}: expected a JSON object, got {type(raw).__name__}")
     if "format_version" not in raw:
-        raise UserInputError(
-            f"{p}: no format_version field; expected {FORMAT_VERSION!r}"
-        )
+        raise UserInputError(f"{p}: no format_version field; expected {FORMAT_VERSION!r}")
     _, minor = check_format_version(raw["format_version"], str(p))
     if minor > _parse_version(FORMAT_VERSION)[1]:
         raw = {k: v for k, v in raw.items() if k in Manifest.model_fields}

@@ -114,16 +114,12 @@ class Dataset:
         """Frame ``frame`` of ``camera``: (H, W, 3) uint8 BGR."""
         return self._read_png(self.frame_path(camera, frame), self.camera(camera))
 
-    def frames(
-        self, camera: str, start: int = 0, stop: int | None = None
-    ) -> Iterator[np.ndarray]:
+    def frames(self, camera: str, start: int = 0, stop: int | None = None) -> Iterator[np.ndarray]:
         """The frames ``start .. stop - 1`` of ``camera`` (all by default), each (H, W, 3) uint8 BGR."""
         for i in range(*self._span(start, stop)):
             yield self.read_frame(camera, i)
 
-    def multiview_frames(
-        self, start: int = 0, stop: int | None = None
-    ) -> Iterator[MultiViewFrame]:
+    def multiview_frames(self, start: int = 0, stop: int | None = None) -> Iterator[MultiViewFrame]:
         """Every camera's image for frames ``start .. stop - 1`` (all by default), in order."""
         for i in range(*self._span(start, stop)):
             images = {name: self.read_frame(name, i) for name in self.camera_names}
@@ -142,18 +138,14 @@ class Dataset:
         path = self.root / background_relpath(camera, state)
         if not path.is_file():
             states = ", ".join(self.background_states(camera)) or "none"
-            raise UserInputError(
-                f"{path}: no background plate (states available: {states})"
-            )
+            raise UserInputError(f"{path}: no background plate (states available: {states})")
         return self._read_png(path, self.camera(camera))
 
     def table(self, name: str) -> pd.DataFrame:
         """Ground-truth table ``name`` with its declared dtypes, rows sorted by its key."""
         schema = TABLES.get(name)
         if schema is None:
-            raise UserInputError(
-                f"unknown table {name!r}; expected one of {', '.join(TABLES)}"
-            )
+            raise UserInputError(f"unknown table {name!r}; expected one of {', '.join(TABLES)}")
         return read_table(schema, self.root / schema.relpath)
 
     def trajectories(self) -> pd.DataFrame:

@@ -71,9 +71,7 @@ def _loc(row_name: _RowName, row: int | None, column: str | None) -> str:
     return ", ".join(parts)
 
 
-def _header_problems(
-    schema: TableSchema, names: Sequence[str], where: str
-) -> list[TableProblem]:
+def _header_problems(schema: TableSchema, names: Sequence[str], where: str) -> list[TableProblem]:
     problems = []
     seen: set[str] = set()
     for n in names:
@@ -87,9 +85,7 @@ def _header_problems(
     for n in names:
         if n not in schema.column_names:
             problems.append(
-                TableProblem(
-                    where, f"unexpected column {n!r} (declared columns: {declared})"
-                )
+                TableProblem(where, f"unexpected column {n!r} (declared columns: {declared})")
             )
     return problems
 
@@ -102,9 +98,7 @@ def _bad(col: Column, text: str) -> str:
     return f"{text}; expected {expected}"
 
 
-def _from_objects(
-    col: Column, values: list[object]
-) -> tuple[list[object], list[str | None]]:
+def _from_objects(col: Column, values: list[object]) -> tuple[list[object], list[str | None]]:
     """Typed values and one error (or None) per element, from Python objects."""
     out: list[object] = []
     errors: list[str | None] = []
@@ -152,9 +146,7 @@ def _from_objects(
     return out, errors
 
 
-def _from_strings(
-    col: Column, texts: list[str | None]
-) -> tuple[list[object], list[str | None]]:
+def _from_strings(col: Column, texts: list[str | None]) -> tuple[list[object], list[str | None]]:
     """Typed values and one error (or None) per CSV field (None = row already bad)."""
     out: list[object] = []
     errors: list[str | None] = []
@@ -202,11 +194,7 @@ def _value_error(col: Column, v: object) -> str | None:
             return "empty value; expected " + (
                 col.range_text() if col.choices is not None else "a non-empty string"
             )
-        if (
-            col.choices is not None
-            and not (s == "" and col.empty_allowed)
-            and s not in col.choices
-        ):
+        if col.choices is not None and not (s == "" and col.empty_allowed) and s not in col.choices:
             return f"{s!r} is not {col.range_text()}"
         return None
     x = float(v)  # type: ignore[arg-type]
@@ -236,9 +224,7 @@ def _finish(
     valid: dict[str, np.ndarray] = {}
     for j, col in enumerate(present):
         ok = np.ones(n_rows, dtype=bool)
-        for i, (v, err) in enumerate(
-            zip(typed[col.name], errors[col.name], strict=True)
-        ):
+        for i, (v, err) in enumerate(zip(typed[col.name], errors[col.name], strict=True)):
             if err is None:
                 err = _value_error(col, v)
             if err is not None:
@@ -263,9 +249,7 @@ def _finish(
         for i in rows:
             shown = ", ".join(f"{c}={typed[c][i]!r}" for c in rule.columns)
             message = f"{shown} breaks the rule {rule.description}"
-            found.append(
-                (int(i), len(present) + k, TableProblem(row_name(int(i)), message))
-            )
+            found.append((int(i), len(present) + k, TableProblem(row_name(int(i)), message)))
 
     if names.issuperset(schema.key):
         ok = np.logical_and.reduce([valid[c] for c in schema.key])
@@ -275,9 +259,7 @@ def _finish(
             if not good:
                 continue
             if k in first:
-                shown = ", ".join(
-                    f"{c}={v!r}" for c, v in zip(schema.key, k, strict=True)
-                )
+                shown = ", ".join(f"{c}={v!r}" for c, v in zip(schema.key, k, strict=True))
                 message = f"duplicate key ({shown}), first seen at {row_name(first[k])}"
                 found.append(
                     (
@@ -307,26 +289,18 @@ def validate_dataframe(
     key, and is None when there is any problem.
     """
     if not isinstance(df, pd.DataFrame):
-        return None, [
-            TableProblem("", f"expected a pandas DataFrame, got {type(df).__name__}")
-        ]
+        return None, [TableProblem("", f"expected a pandas DataFrame, got {type(df).__name__}")]
     names = [str(c) for c in df.columns]
     problems = _header_problems(schema, names, "columns")
-    present = [
-        c for c in schema.columns if c.name in names and names.count(c.name) == 1
-    ]
+    present = [c for c in schema.columns if c.name in names and names.count(c.name) == 1]
     typed: dict[str, list[object]] = {}
     errors: dict[str, list[str | None]] = {}
     for col in present:
         typed[col.name], errors[col.name] = _from_objects(col, df[col.name].tolist())
-    return _finish(
-        schema, present, typed, errors, len(df), lambda i: f"row {i}", problems
-    )
+    return _finish(schema, present, typed, errors, len(df), lambda i: f"row {i}", problems)
 
 
-def parse_csv(
-    schema: TableSchema, data: bytes
-) -> tuple[pd.DataFrame | None, list[TableProblem]]:
+def parse_csv(schema: TableSchema, data: bytes) -> tuple[pd.DataFrame | None, list[TableProblem]]:
     """Parse CSV bytes against ``schema``; problems locate rows by file line (header = line 1).
 
     Columns are matched by name, so their order in the file does not matter.
@@ -368,9 +342,7 @@ def parse_csv(
         j = index[col.name]
         texts = [row[j] if len(row) == len(header) else None for row in rows]
         typed[col.name], errors[col.name] = _from_strings(col, texts)
-    return _finish(
-        schema, present, typed, errors, len(rows), row_name, problems, shape_problems
-    )
+    return _finish(schema, present, typed, errors, len(rows), row_name, problems, shape_problems)
 
 
 def _format_column(col: Column, series: pd.Series) -> list[str]:
@@ -387,9 +359,7 @@ def format_csv(schema: TableSchema, table: pd.DataFrame) -> bytes:
     buf = io.StringIO(newline="")
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow([c.name for c in cols])
-    writer.writerows(
-        zip(*(_format_column(c, table[c.name]) for c in cols), strict=True)
-    )
+    writer.writerows(zip(*(_format_column(c, table[c.name]) for c in cols), strict=True))
     return buf.getvalue().encode("utf-8")
 
 
@@ -402,9 +372,7 @@ def _raise(schema: TableSchema, source: str, problems: list[TableProblem]) -> No
     )
 
 
-def validate_table(
-    schema: TableSchema, df: pd.DataFrame, *, source: str
-) -> pd.DataFrame:
+def validate_table(schema: TableSchema, df: pd.DataFrame, *, source: str) -> pd.DataFrame:
     """:func:`validate_dataframe`, raising :class:`UserInputError` that lists the problems."""
     table, problems = validate_dataframe(schema, df)
     if table is None:

@@ -162,9 +162,7 @@ def _fraction(name: str, description: str) -> Column:
 
 
 def _bbox(name: str, description: str) -> Column:
-    return Column(
-        name, "float", "px", description + "; nan when not visible", nan_allowed=True
-    )
+    return Column(name, "float", "px", description + "; nan when not visible", nan_allowed=True)
 
 
 def _m(name: str, description: str, **kw: object) -> Column:
@@ -172,9 +170,7 @@ def _m(name: str, description: str, **kw: object) -> Column:
 
 
 def _ms(name: str, axis: str) -> Column:
-    return Column(
-        name, "float", "m/s", f"velocity of the box centre along world {axis}"
-    )
+    return Column(name, "float", "m/s", f"velocity of the box centre along world {axis}")
 
 
 TRAJECTORIES = TableSchema(
@@ -231,9 +227,7 @@ def _bbox_vs_visible(df: pd.DataFrame) -> np.ndarray:
 
 def _bbox_order(df: pd.DataFrame) -> np.ndarray:
     with np.errstate(invalid="ignore"):
-        return (
-            (df["bbox_x0"] > df["bbox_x1"]) | (df["bbox_y0"] > df["bbox_y1"])
-        ).to_numpy()
+        return ((df["bbox_x0"] > df["bbox_x1"]) | (df["bbox_y0"] > df["bbox_y1"])).to_numpy()
 
 
 VISIBILITY = TableSchema(
@@ -304,9 +298,7 @@ LIGHTING = TableSchema(
     columns=(
         _frame(),
         _camera(),
-        Column(
-            "condition", "str", "", "lighting class of the image", choices=CONDITIONS
-        ),
+        Column("condition", "str", "", "lighting class of the image", choices=CONDITIONS),
         Column(
             "light_level",
             "float",
@@ -348,9 +340,7 @@ EVENTS = TableSchema(
         ),
         _camera(empty_allowed=True),
         Column("start_frame", "int", "", "first frame of the event", minimum=0),
-        Column(
-            "end_frame", "int", "", "last frame of the event (inclusive)", minimum=0
-        ),
+        Column("end_frame", "int", "", "last frame of the event (inclusive)", minimum=0),
     ),
     key=("start_frame", "end_frame", "kind", "target_id", "camera"),
     rules=(
@@ -389,6 +379,4 @@ PREDICTIONS = TableSchema(
 )
 
 #: The ground-truth tables every dataset has, by name.
-TABLES: dict[str, TableSchema] = {
-    t.name: t for t in (TRAJECTORIES, VISIBILITY, LIGHTING, EVENTS)
-}
+TABLES: dict[str, TableSchema] = {t.name: t for t in (TRAJECTORIES, VISIBILITY, LIGHTING, EVENTS)}

@@ -76,9 +76,7 @@ class VerifyReport:
         return "\n".join(lines)
 
 
-def verify_dataset(
-    path: str | os.PathLike[str], *, check_hashes: bool = True
-) -> VerifyReport:
+def verify_dataset(path: str | os.PathLike[str], *, check_hashes: bool = True) -> VerifyReport:
     """Check the dataset folder at ``path`` and report every problem, never stopping at the first.
 
     Checks: ``manifest.json`` parses and has a readable format version;
@@ -141,11 +139,7 @@ class _Problems:
         for path, messages in self._by_path.items():
             out += [Problem(path, m) for m in messages]
             if path in self._extra:
-                out.append(
-                    Problem(
-                        path, f"... and {self._extra[path]} more problems in this file"
-                    )
-                )
+                out.append(Problem(path, f"... and {self._extra[path]} more problems in this file"))
         return tuple(out)
 
 
@@ -244,9 +238,7 @@ def _in_context(
 
         rules = (
             *rules,
-            RowRule(
-                ("frame", "time"), f"time == frame / fps (fps = {fps!r})", off_time
-            ),
+            RowRule(("frame", "time"), f"time == frame / fps (fps = {fps!r})", off_time),
         )
     return dataclasses.replace(schema, columns=tuple(columns), rules=rules)
 
@@ -280,14 +272,12 @@ def _check_tables(
     if "visibility" in tables and "trajectories" in tables:
         traj = tables["trajectories"][["frame", "target_id"]]
         expected = pd.MultiIndex.from_frame(
-            traj.merge(
-                pd.DataFrame({"camera": pd.Series(cameras, dtype="str")}), how="cross"
-            )[["frame", "camera", "target_id"]]
+            traj.merge(pd.DataFrame({"camera": pd.Series(cameras, dtype="str")}), how="cross")[
+                ["frame", "camera", "target_id"]
+            ]
         )
         _missing_keys(VISIBILITY, tables["visibility"], expected, found)
-        have = pd.MultiIndex.from_frame(
-            tables["visibility"][["frame", "camera", "target_id"]]
-        )
+        have = pd.MultiIndex.from_frame(tables["visibility"][["frame", "camera", "target_id"]])
         extra = have.difference(expected)
         if len(extra):
             found.add(
@@ -323,7 +313,7 @@ def _ranges(numbers: Iterable[int]) -> str:
     out: list[str] = []
     values = sorted(numbers)
     start = prev = values[0]
-    for n in values[1:] + [None]:  # type: ignore[list-item]
+    for n in [*values[1:], None]:  # type: ignore[list-item]
         if n is not None and n == prev + 1:
             prev = n
             continue
@@ -333,9 +323,7 @@ def _ranges(numbers: Iterable[int]) -> str:
     return ", ".join(out)
 
 
-def _check_png(
-    root: Path, rel: str, size: tuple[int, int] | None, found: _Problems
-) -> None:
+def _check_png(root: Path, rel: str, size: tuple[int, int] | None, found: _Problems) -> None:
     with open(root / rel, "rb") as f:
         head = f.read(24)
     got = png_size(head)
@@ -362,9 +350,7 @@ def _check_frames(
         if parts[0] != FRAMES_DIR:
             continue
         if len(parts) != 3:
-            found.add(
-                rel, f"unexpected file; expected {FRAMES_DIR}/<camera>/<frame:06d>.png"
-            )
+            found.add(rel, f"unexpected file; expected {FRAMES_DIR}/<camera>/<frame:06d>.png")
             continue
         by_camera.setdefault(parts[1], []).append(rel)
     for cam in sorted(set(by_camera) - set(cameras)):
@@ -385,11 +371,7 @@ def _check_frames(
             numbers.add(int(m.group(1)))
             _check_png(root, rel, sizes.get(cam), found)
         folder = f"{FRAMES_DIR}/{cam}"
-        n = (
-            manifest.n_frames
-            if manifest is not None
-            else (max(numbers) + 1 if numbers else 0)
-        )
+        n = manifest.n_frames if manifest is not None else (max(numbers) + 1 if numbers else 0)
         missing = set(range(n)) - numbers
         if not numbers:
             found.add(folder, "no frames")
@@ -463,6 +445,4 @@ def _check_layout(present: set[str], found: _Problems) -> None:
                     "unexpected file in ground_truth/; optional files go under extras/",
                 )
             continue
-        found.add(
-            rel, "not part of the dataset format; optional files go under extras/"
-        )
+        found.add(rel, "not part of the dataset format; optional files go under extras/")

@@ -68,9 +68,7 @@ class DatasetWriter:
             w.finalize(seed=1, fps=25.0, n_frames=150)
     """
 
-    def __init__(
-        self, root: str | os.PathLike[str], *, overwrite: bool = False
-    ) -> None:
+    def __init__(self, root: str | os.PathLike[str], *, overwrite: bool = False) -> None:
         self.root = Path(root)
         if self.root.exists():
             if not overwrite:
@@ -99,12 +97,8 @@ class DatasetWriter:
         """
         self._check_open()
         p = PurePosixPath(relpath)
-        if p.is_absolute() or any(
-            part in ("", ".", "..") for part in relpath.split("/")
-        ):
-            raise UserInputError(
-                f"{relpath!r} is not a relative POSIX path inside the dataset"
-            )
+        if p.is_absolute() or any(part in ("", ".", "..") for part in relpath.split("/")):
+            raise UserInputError(f"{relpath!r} is not a relative POSIX path inside the dataset")
         out = self.staging.joinpath(*p.parts)
         out.parent.mkdir(parents=True, exist_ok=True)
         return out
@@ -118,9 +112,7 @@ class DatasetWriter:
         try:
             parsed = yaml.safe_load(text)
         except yaml.YAMLError as e:
-            raise UserInputError(
-                f"{SCENARIO}: the scenario text is not valid YAML ({e})"
-            ) from None
+            raise UserInputError(f"{SCENARIO}: the scenario text is not valid YAML ({e})") from None
         if not isinstance(parsed, dict):
             raise UserInputError(
                 f"{SCENARIO}: expected a YAML mapping, got {type(parsed).__name__}"
@@ -146,9 +138,7 @@ class DatasetWriter:
         relpath = frame_relpath(camera, frame)
         self._write_png(relpath, image)
 
-    def write_background(
-        self, camera: str, state: str, image: np.ndarray | bytes
-    ) -> None:
+    def write_background(self, camera: str, state: str, image: np.ndarray | bytes) -> None:
         """Write the empty-scene plate of ``camera`` under lighting state ``state`` (as write_frame)."""
         self._write_png(background_relpath(camera, state), image)
 
@@ -163,9 +153,7 @@ class DatasetWriter:
         """
         schema = TABLES.get(name)
         if schema is None:
-            raise UserInputError(
-                f"unknown table {name!r}; expected one of {', '.join(TABLES)}"
-            )
+            raise UserInputError(f"unknown table {name!r}; expected one of {', '.join(TABLES)}")
         table = validate_table(schema, df, source=schema.relpath)
         atomic_write_bytes(self.path(schema.relpath), lambda: format_csv(schema, table))
         return table
@@ -201,18 +189,12 @@ class DatasetWriter:
         self._check_open()
         for required in (SCENARIO, CALIBRATION):
             if not (self.staging / required).is_file():
-                raise UserInputError(
-                    f"{self.root}: cannot finalize, {required} was not written"
-                )
+                raise UserInputError(f"{self.root}: cannot finalize, {required} was not written")
         cameras = read_calibration_json(self.staging / CALIBRATION)
-        files = {
-            rel: sha256_file(self.staging / rel) for rel in list_files(self.staging)
-        }
+        files = {rel: sha256_file(self.staging / rel) for rel in list_files(self.staging)}
         files.pop(MANIFEST, None)
         if scenario_hash is None:
-            scenario_hash = hashlib.sha256(
-                (self.staging / SCENARIO).read_bytes()
-            ).hexdigest()
+            scenario_hash = hashlib.sha256((self.staging / SCENARIO).read_bytes()).hexdigest()
         try:
             manifest = Manifest(
                 format_version=FORMAT_VERSION,

@@ -98,9 +98,7 @@ class DefinedCamera(Model):
     @classmethod
     def _dist_length(cls, v: list[float]) -> list[float]:
         if len(v) not in _DIST_LENGTHS:
-            raise ValueError(
-                f"expected 0, 4, 5, 8, 12 or 14 distortion coefficients, got {len(v)}"
-            )
+            raise ValueError(f"expected 0, 4, 5, 8, 12 or 14 distortion coefficients, got {len(v)}")
         return v
 
     @field_validator("name")
@@ -133,7 +131,13 @@ class DefinedCamera(Model):
         else:
             K = intrinsics_from_hfov(math.radians(i.hfov_deg), w, h)
         e = self.extrinsics
-        common: dict[str, Any] = dict(K=K, width=w, height=h, dist=self.distortion, name=self.name)
+        common: dict[str, Any] = {
+            "K": K,
+            "width": w,
+            "height": h,
+            "dist": self.distortion,
+            "name": self.name,
+        }
         if isinstance(e, LookAtExtrinsics):
             return Camera.look_at(e.position, e.look_at, e.up, **common)
         if isinstance(e, RodriguesExtrinsics):
@@ -157,9 +161,7 @@ class CameraFromFile(Model):
     def _relative(cls, v: str) -> str:
         p = PurePosixPath(v.replace("\\", "/"))
         if p.is_absolute() or ".." in p.parts:
-            raise ValueError(
-                "expected a path relative to the scenario file and inside its folder"
-            )
+            raise ValueError("expected a path relative to the scenario file and inside its folder")
         return v
 
     @field_validator("name")

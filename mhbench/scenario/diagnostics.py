@@ -60,10 +60,9 @@ def _data_path(data: Any, loc: tuple[str | int, ...], *, missing: bool = False) 
     path: list[str | int] = []
     node = data
     for part in loc:
-        if isinstance(node, dict) and part in node:
-            node = node[part]
-            path.append(part)
-        elif isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node):
+        if (isinstance(node, dict) and part in node) or (
+            isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node)
+        ):
             node = node[part]
             path.append(part)
         elif isinstance(node, (dict, list)):
@@ -94,9 +93,12 @@ def _member_for_tag(tp: Any, tag: str) -> Any | None:
         inner = _strip(m)
         if isinstance(inner, type) and issubclass(inner, BaseModel):
             field = inner.model_fields.get("type")
-            if field is not None and get_origin(field.annotation) is Literal:
-                if tag in get_args(field.annotation):
-                    return inner
+            if (
+                field is not None
+                and get_origin(field.annotation) is Literal
+                and tag in get_args(field.annotation)
+            ):
+                return inner
     return None
 
 
@@ -118,8 +120,10 @@ def _model_at(root: type[BaseModel], loc: tuple[str | int, ...]) -> type[BaseMod
             tp = tp.model_fields[part].annotation
         elif origin in (list, tuple) and isinstance(part, int):
             args = get_args(tp)
-            tp = args[0] if origin is list or len(args) == 2 and args[1] is Ellipsis else (
-                args[part] if part < len(args) else None
+            tp = (
+                args[0]
+                if origin is list or (len(args) == 2 and args[1] is Ellipsis)
+                else (args[part] if part < len(args) else None)
             )
         elif origin is dict:
             tp = get_args(tp)[1]

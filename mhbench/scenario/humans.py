@@ -71,7 +71,13 @@ class SameAsAppearance(Model):
 
 def _appearance_kind(v: Any) -> str:
     if isinstance(v, dict):
-        kind = SameAsAppearance if "same_as" in v else TextureAppearance if "texture" in v else ColorAppearance
+        kind = (
+            SameAsAppearance
+            if "same_as" in v
+            else TextureAppearance
+            if "texture" in v
+            else ColorAppearance
+        )
         return kind.__name__
     return type(v).__name__
 
@@ -172,9 +178,7 @@ class SideBySide(_MotionBase):
     )
 
 
-Motion = Annotated[
-    PathMotion | Wander | Stand | Follow | SideBySide, Field(discriminator="type")
-]
+Motion = Annotated[PathMotion | Wander | Stand | Follow | SideBySide, Field(discriminator="type")]
 
 
 class Human(Model):

@@ -23,8 +23,8 @@ __all__ = [
     "SunLight",
     "SwitchOff",
     "SwitchOn",
-    "power_keyframes",
     "power_factor",
+    "power_keyframes",
 ]
 
 Interpolation = Literal["step", "linear"]

@@ -13,7 +13,12 @@ from pydantic import ValidationError
 
 from mhbench.camera import Camera
 from mhbench.errors import UserInputError
-from mhbench.scenario.cameras import CameraFromFile, DefinedCamera, MatrixExtrinsics, PinholeIntrinsics
+from mhbench.scenario.cameras import (
+    CameraFromFile,
+    DefinedCamera,
+    MatrixExtrinsics,
+    PinholeIntrinsics,
+)
 from mhbench.scenario.diagnostics import Diagnostic, from_validation_error
 from mhbench.scenario.model import Scenario, Sweep
 from mhbench.scenario.rules import check_files, check_scenario
@@ -83,7 +88,9 @@ def _parse_grid_path(path: str) -> list[str | int | None]:
     for token in path.split("."):
         m = re.fullmatch(r"([A-Za-z_][A-Za-z0-9_]*)((?:\[(?:\d+|\*)\])*)", token)
         if not m:
-            raise ValueError(f"{path!r} is not a field path like 'render.samples' or 'lights[*].power_w'")
+            raise ValueError(
+                f"{path!r} is not a field path like 'render.samples' or 'lights[*].power_w'"
+            )
         parts.append(m.group(1))
         parts.extend(None if i == "*" else int(i) for i in re.findall(r"\[(\d+|\*)\]", m.group(2)))
     return parts
@@ -96,7 +103,9 @@ def _assign(node: Any, parts: list[str | int | None], value: Any, path: str) -> 
             raise ValueError(f"{path!r}: an index is used on something that is not a list")
         targets = node if head is None else [node[head]] if head < len(node) else None
         if targets is None:
-            raise ValueError(f"{path!r}: index {head} is out of range (the list has {len(node)} items)")
+            raise ValueError(
+                f"{path!r}: index {head} is out of range (the list has {len(node)} items)"
+            )
         if not rest:
             raise ValueError(f"{path!r}: a path must end in a field name")
         for item in targets:
@@ -157,7 +166,9 @@ def _deep_merge(base: Any, override: Any) -> Any:
     texture floor over a checker floor keeps none of the checker's fields.
     """
     same_type = not (
-        isinstance(base, dict) and isinstance(override, dict) and "type" in override
+        isinstance(base, dict)
+        and isinstance(override, dict)
+        and "type" in override
         and base.get("type") != override["type"]
     )
     if isinstance(base, dict) and isinstance(override, dict) and same_type:
@@ -174,8 +185,13 @@ def _resolve_base(ref: Any, file: Path, source: YamlSource) -> Path:
     pos = source.locate(("extends",))
     where = f"{file}:{pos.line}:{pos.column}: extends"
     if not isinstance(ref, str) or not ref:
-        raise ScenarioError(file, [f"{where}: expected the name of a built-in base or scenario, "
-                                   f"or a .yaml file next to this one, got {ref!r}."])
+        raise ScenarioError(
+            file,
+            [
+                f"{where}: expected the name of a built-in base or scenario, "
+                f"or a .yaml file next to this one, got {ref!r}."
+            ],
+        )
     if ref.endswith((".yaml", ".yml")):
         path = (file.parent / ref).resolve()
         if not path.is_file():
@@ -187,7 +203,9 @@ def _resolve_base(ref: Any, file: Path, source: YamlSource) -> Path:
         raise ScenarioError(file, [f"{where}: {exc}"]) from None
 
 
-def _with_bases(data: dict[str, Any], file: Path, source: YamlSource, chain: tuple[Path, ...]) -> dict[str, Any]:
+def _with_bases(
+    data: dict[str, Any], file: Path, source: YamlSource, chain: tuple[Path, ...]
+) -> dict[str, Any]:
     """``data`` merged over the scenario it ``extends`` (recursively)."""
     if "extends" not in data:
         return data
@@ -197,12 +215,16 @@ def _with_bases(data: dict[str, Any], file: Path, source: YamlSource, chain: tup
         raise ScenarioError(file, [f"{file}: `extends` forms a cycle ({names})."])
     base_source = parse_yaml(base_file.read_text(encoding="utf-8"), base_file)
     if not isinstance(base_source.data, dict):
-        raise ScenarioError(base_file, [f"{base_file}: a base must be a mapping of scenario fields."])
+        raise ScenarioError(
+            base_file, [f"{base_file}: a base must be a mapping of scenario fields."]
+        )
     base = _with_bases(base_source.data, base_file, base_source, (*chain, base_file))
     return _deep_merge(base, {k: v for k, v in data.items() if k != "extends"})
 
 
-def _sweep_origin(path: tuple[str | int, ...], chosen: dict[str, Any]) -> tuple[str | int, ...] | None:
+def _sweep_origin(
+    path: tuple[str | int, ...], chosen: dict[str, Any]
+) -> tuple[str | int, ...] | None:
     """The sweep entry that set the value at ``path``, if one did."""
     for key in chosen:
         if key in ("n_humans", "seed"):
@@ -217,7 +239,9 @@ def _sweep_origin(path: tuple[str | int, ...], chosen: dict[str, Any]) -> tuple[
     return None
 
 
-def _validate(data: Any, source: YamlSource, base_dir: Path) -> tuple[Scenario | None, list[Diagnostic]]:
+def _validate(
+    data: Any, source: YamlSource, base_dir: Path
+) -> tuple[Scenario | None, list[Diagnostic]]:
     try:
         scenario = Scenario.model_validate(data)
     except ValidationError as exc:
@@ -236,7 +260,9 @@ def _sweep_problems(data: dict[str, Any], source: YamlSource) -> tuple[Sweep | N
     n = len(data.get("humans") or [])
     for i, count in enumerate(sweep.n_humans or []):
         if count > n:
-            d = Diagnostic(("sweep", "n_humans", i), f"{count} humans asked for, but the file defines {n}")
+            d = Diagnostic(
+                ("sweep", "n_humans", i), f"{count} humans asked for, but the file defines {n}"
+            )
             problems.append(d.render(source))
     for key in sweep.grid:
         try:
@@ -264,8 +290,13 @@ def load_scenarios(path: str | Path, *, text: str | None = None) -> list[LoadedS
     data = source.data
     if not isinstance(data, dict):
         pos = source.locate(())
-        raise ScenarioError(file, [f"{file}:{pos.line}:{pos.column}: the file must be a mapping of "
-                                   "scenario fields (name, duration_s, cameras, ...)."])
+        raise ScenarioError(
+            file,
+            [
+                f"{file}:{pos.line}:{pos.column}: the file must be a mapping of "
+                "scenario fields (name, duration_s, cameras, ...)."
+            ],
+        )
     base_dir = file.resolve().parent
     data = _with_bases(data, file, source, (file.resolve(),))
     variants: list[tuple[dict[str, Any], dict[str, Any]]] = [(data, {})]
@@ -294,8 +325,13 @@ def load_scenarios(path: str | Path, *, text: str | None = None) -> list[LoadedS
     names = [ls.scenario.name for ls in loaded]
     dupes = sorted({n for n in names if names.count(n) > 1})
     if dupes:
-        raise ScenarioError(file, [f"{file}: the sweep makes several scenarios named {', '.join(dupes)}; "
-                                   "give the variants distinct values."])
+        raise ScenarioError(
+            file,
+            [
+                f"{file}: the sweep makes several scenarios named {', '.join(dupes)}; "
+                "give the variants distinct values."
+            ],
+        )
     return loaded
 
 
@@ -308,4 +344,3 @@ def load_scenario(path: str | Path, *, text: str | None = None) -> LoadedScenari
             "load_scenarios()."
         )
     return loaded[0]
-

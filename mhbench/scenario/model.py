@@ -133,4 +133,3 @@ class Scenario(Model):
         """sha256 of the resolved scenario's canonical JSON: equal scenarios, equal hash."""
         blob = json.dumps(self.resolved_dict(), sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(blob.encode()).hexdigest()
-

@@ -30,7 +30,9 @@ class Render(Model):
         1.0, gt=0, le=4, description="Scale of every camera's resolution (K scales with it)."
     )
     motion_blur: bool = Field(False, description="Cycles motion blur.")
-    shutter: float = Field(0.5, gt=0, le=1, description="Shutter time, in frames, with motion blur.")
+    shutter: float = Field(
+        0.5, gt=0, le=1, description="Shutter time, in frames, with motion blur."
+    )
     sensor_noise: SensorNoise = Field(SensorNoise(), description="Added sensor noise.")
 
 

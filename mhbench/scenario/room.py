@@ -93,7 +93,11 @@ class Furniture(Model):
     @model_validator(mode="before")
     @classmethod
     def _default_size(cls, data: Any) -> Any:
-        if isinstance(data, dict) and data.get("size") is None and data.get("type") in cls.DEFAULT_SIZES:
+        if (
+            isinstance(data, dict)
+            and data.get("size") is None
+            and data.get("type") in cls.DEFAULT_SIZES
+        ):
             return {**data, "size": cls.DEFAULT_SIZES[data["type"]]}
         return data
 

@@ -7,6 +7,7 @@ the first.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections import Counter
 from collections.abc import Iterator
@@ -81,13 +82,11 @@ def _unique_names(s: Scenario) -> Iterator[Issue]:
     )
 
 
-def _segments_cross(a, b, c, d) -> bool:  # noqa: ANN001 - 2D points
-    def orient(p, q, r) -> float:  # noqa: ANN001
+def _segments_cross(a, b, c, d) -> bool:
+    def orient(p, q, r) -> float:
         return (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0])
 
-    return (
-        orient(a, b, c) * orient(a, b, d) < 0 and orient(c, d, a) * orient(c, d, b) < 0
-    )
+    return orient(a, b, c) * orient(a, b, d) < 0 and orient(c, d, a) * orient(c, d, b) < 0
 
 
 def _tracking_area(s: Scenario) -> Iterator[Issue]:
@@ -114,8 +113,10 @@ def _tracking_area(s: Scenario) -> Iterator[Issue]:
         poly[i][0] * poly[(i + 1) % n][1] - poly[(i + 1) % n][0] * poly[i][1] for i in range(n)
     )
     if abs(area) < 1e-6:
-        yield Issue(("tracking_area", "polygon"), "the polygon has no area; expected >= 3 "
-                    "vertices that are not all on one line")
+        yield Issue(
+            ("tracking_area", "polygon"),
+            "the polygon has no area; expected >= 3 vertices that are not all on one line",
+        )
 
 
 def _cameras(s: Scenario) -> Iterator[Issue]:
@@ -125,13 +126,17 @@ def _cameras(s: Scenario) -> Iterator[Issue]:
         w, h = c.resolution
         cx, cy = c.principal_point()
         if not (-0.5 <= cx <= w - 0.5):
-            yield Issue(("cameras", i, "intrinsics", "cx"),
-                        f"principal point cx = {cx:g} px is outside the image; expected "
-                        f"-0.5 <= cx <= {w - 0.5:g} for width {w}")
+            yield Issue(
+                ("cameras", i, "intrinsics", "cx"),
+                f"principal point cx = {cx:g} px is outside the image; expected "
+                f"-0.5 <= cx <= {w - 0.5:g} for width {w}",
+            )
         if not (-0.5 <= cy <= h - 0.5):
-            yield Issue(("cameras", i, "intrinsics", "cy"),
-                        f"principal point cy = {cy:g} px is outside the image; expected "
-                        f"-0.5 <= cy <= {h - 0.5:g} for height {h}")
+            yield Issue(
+                ("cameras", i, "intrinsics", "cy"),
+                f"principal point cy = {cy:g} px is outside the image; expected "
+                f"-0.5 <= cy <= {h - 0.5:g} for height {h}",
+            )
         try:
             cam = c.build()
         except ValueError as exc:
@@ -140,11 +145,12 @@ def _cameras(s: Scenario) -> Iterator[Issue]:
         yield from _camera_in_room(s, cam.center, ("cameras", i, "extrinsics"))
 
 
-def _camera_in_room(s: Scenario, center, path: DataPath) -> Iterator[Issue]:  # noqa: ANN001
+def _camera_in_room(s: Scenario, center, path: DataPath) -> Iterator[Issue]:
     p = tuple(float(v) for v in center)
     if not s.room.contains(p):
-        yield Issue(path, f"the camera centre {_fmt(p)} is outside the room; expected "
-                    f"{_room_text(s)}")
+        yield Issue(
+            path, f"the camera centre {_fmt(p)} is outside the room; expected {_room_text(s)}"
+        )
 
 
 def _times(s: Scenario) -> Iterator[Issue]:
@@ -162,18 +168,26 @@ def _times(s: Scenario) -> Iterator[Issue]:
                 if w.time_s is not None and w.time_s > d:
                     yield Issue((*base, "waypoints", j, "time_s"), f"time_s = {w.time_s:g} s {msg}")
                 if w.time_s is not None and w.time_s < m.enter_at_s:
-                    yield Issue((*base, "waypoints", j, "time_s"),
-                                f"time_s = {w.time_s:g} s is before enter_at_s = "
-                                f"{m.enter_at_s:g} s; expected waypoints after the entry")
+                    yield Issue(
+                        (*base, "waypoints", j, "time_s"),
+                        f"time_s = {w.time_s:g} s is before enter_at_s = "
+                        f"{m.enter_at_s:g} s; expected waypoints after the entry",
+                    )
     for i, light in enumerate(s.lights):
         for j, e in enumerate(light.schedule):
             for field in ("time_s", "at_s", "until_s", "start_s", "end_s"):
                 t = getattr(e, field, None)
                 if t is not None and t > d:
                     yield Issue(("lights", i, "schedule", j, field), f"{field} = {t:g} s {msg}")
-            if isinstance(e, (SwitchOff, Saturate)) and e.until_s is not None and e.until_s <= e.at_s:
-                yield Issue(("lights", i, "schedule", j, "until_s"),
-                            f"until_s = {e.until_s:g} s must be after at_s = {e.at_s:g} s")
+            if (
+                isinstance(e, (SwitchOff, Saturate))
+                and e.until_s is not None
+                and e.until_s <= e.at_s
+            ):
+                yield Issue(
+                    ("lights", i, "schedule", j, "until_s"),
+                    f"until_s = {e.until_s:g} s must be after at_s = {e.at_s:g} s",
+                )
     for i, o in enumerate(s.occluders):
         keys = o.path if isinstance(o, MovingBox) else o.motion if isinstance(o, RobotArm) else []
         field = "path" if isinstance(o, MovingBox) else "motion"
@@ -189,8 +203,9 @@ def _inside_room(s: Scenario) -> Iterator[Issue]:
         base = ("humans", i, "motion")
         points: list[tuple[DataPath, tuple[float, float]]] = []
         if isinstance(m, PathMotion):
-            points = [((*base, "waypoints", j, "position"), w.position)
-                      for j, w in enumerate(m.waypoints)]
+            points = [
+                ((*base, "waypoints", j, "position"), w.position) for j, w in enumerate(m.waypoints)
+            ]
         elif isinstance(m, Stand):
             points = [((*base, "position"), m.position)]
         elif isinstance(m, Wander) and m.start is not None:
@@ -199,28 +214,36 @@ def _inside_room(s: Scenario) -> Iterator[Issue]:
             if not s.room.contains(p):
                 yield Issue(path, f"floor point {_fmt(p)} is outside the room; expected {where}")
         if h.body.height_m > s.room.size[2]:
-            yield Issue(("humans", i, "body", "height_m"),
-                        f"height_m = {h.body.height_m:g} m is taller than the room "
-                        f"({s.room.size[2]:g} m)")
+            yield Issue(
+                ("humans", i, "body", "height_m"),
+                f"height_m = {h.body.height_m:g} m is taller than the room ({s.room.size[2]:g} m)",
+            )
     for i, light in enumerate(s.lights):
         p = getattr(light, "position", None)
         if p is not None and not s.room.contains(p):
-            yield Issue(("lights", i, "position"),
-                        f"light position {_fmt(p)} is outside the room; expected {where}")
+            yield Issue(
+                ("lights", i, "position"),
+                f"light position {_fmt(p)} is outside the room; expected {where}",
+            )
     for i, f in enumerate(s.room.furniture):
         if not s.room.contains(f.position):
-            yield Issue(("room", "furniture", i, "position"),
-                        f"furniture at {_fmt(f.position)} is outside the room; expected {where}")
+            yield Issue(
+                ("room", "furniture", i, "position"),
+                f"furniture at {_fmt(f.position)} is outside the room; expected {where}",
+            )
     for i, o in enumerate(s.occluders):
         if isinstance(o, (StaticBox, RobotArm)) and not s.room.contains(o.position):
-            yield Issue(("occluders", i, "position"),
-                        f"occluder at {_fmt(o.position)} is outside the room; expected {where}")
+            yield Issue(
+                ("occluders", i, "position"),
+                f"occluder at {_fmt(o.position)} is outside the room; expected {where}",
+            )
         if isinstance(o, MovingBox):
             for j, k in enumerate(o.path):
                 if not s.room.contains(k.position[:2]):
-                    yield Issue(("occluders", i, "path", j, "position"),
-                                f"key position {_fmt(k.position)} is outside the room; "
-                                f"expected {where}")
+                    yield Issue(
+                        ("occluders", i, "path", j, "position"),
+                        f"key position {_fmt(k.position)} is outside the room; expected {where}",
+                    )
 
 
 def _references(s: Scenario) -> Iterator[Issue]:
@@ -230,11 +253,16 @@ def _references(s: Scenario) -> Iterator[Issue]:
         for field, ref in h.references.items():
             path = ("humans", i, *field.split("."))
             if ref == h.id:
-                yield Issue(path, f"{field} = {ref} refers to the human itself; expected "
-                            "the id of another human")
+                yield Issue(
+                    path,
+                    f"{field} = {ref} refers to the human itself; expected the id of another human",
+                )
             elif ref not in ids:
-                yield Issue(path, f"{field} = {ref} refers to no human; expected one of the "
-                            f"ids in this scenario: {listed}")
+                yield Issue(
+                    path,
+                    f"{field} = {ref} refers to no human; expected one of the "
+                    f"ids in this scenario: {listed}",
+                )
     by_id = {h.id: h for h in s.humans}
     for i, h in enumerate(s.humans):
         seen = [h.id]
@@ -245,9 +273,11 @@ def _references(s: Scenario) -> Iterator[Issue]:
                 break
             if nxt in seen:
                 chain = " -> ".join(str(x) for x in [*seen, nxt])
-                yield Issue(("humans", i, "motion", "type"),
-                            f"motion references form a cycle ({chain}); expected at least one "
-                            "human in the chain to move on its own (path, wander or stand)")
+                yield Issue(
+                    ("humans", i, "motion", "type"),
+                    f"motion references form a cycle ({chain}); expected at least one "
+                    "human in the chain to move on its own (path, wander or stand)",
+                )
                 break
             seen.append(nxt)
             cur = by_id[nxt]
@@ -261,20 +291,24 @@ def _speeds(s: Scenario) -> Iterator[Issue]:
         base = ("humans", i, "motion")
         speed = getattr(m, "speed_mps", None)
         if speed is not None and speed > vmax:
-            yield Issue((*base, "speed_mps"), f"speed_mps = {speed:g} m/s is not plausible "
-                        f"for a walking human; {hint}")
+            yield Issue(
+                (*base, "speed_mps"),
+                f"speed_mps = {speed:g} m/s is not plausible for a walking human; {hint}",
+            )
         if not isinstance(m, PathMotion):
             continue
         timed = [j for j, w in enumerate(m.waypoints) if w.time_s is not None]
-        for a, b in zip(timed, timed[1:], strict=False):
+        for a, b in itertools.pairwise(timed):
             wps = m.waypoints[a : b + 1]
-            length = sum(math.dist(p.position, q.position) for p, q in zip(wps, wps[1:], strict=False))
+            length = sum(math.dist(p.position, q.position) for p, q in itertools.pairwise(wps))
             walk_time = wps[-1].time_s - wps[0].time_s - sum(w.pause_s for w in wps[:-1])
             if walk_time <= 0 or length / walk_time > vmax:
                 v = math.inf if walk_time <= 0 else length / walk_time
-                yield Issue((*base, "waypoints", b, "time_s"),
-                            f"reaching waypoint {b} at {wps[-1].time_s:g} s needs {v:.2f} m/s "
-                            f"over {length:.2f} m from waypoint {a}; {hint}")
+                yield Issue(
+                    (*base, "waypoints", b, "time_s"),
+                    f"reaching waypoint {b} at {wps[-1].time_s:g} s needs {v:.2f} m/s "
+                    f"over {length:.2f} m from waypoint {a}; {hint}",
+                )
 
 
 def _inside_folder(base_dir: Path, rel: str) -> Path | None:
@@ -299,11 +333,17 @@ def check_files(s: Scenario, base_dir: Path) -> list[Issue]:
     for path, rel in refs:
         resolved = _inside_folder(base_dir, rel)
         if resolved is None:
-            issues.append(Issue(path, f"{rel!r} resolves outside the scenario's folder "
-                                f"{base_dir}; expected a file inside it"))
+            issues.append(
+                Issue(
+                    path,
+                    f"{rel!r} resolves outside the scenario's folder "
+                    f"{base_dir}; expected a file inside it",
+                )
+            )
         elif not resolved.is_file():
-            issues.append(Issue(path, f"file {rel!r} not found next to the scenario "
-                                f"(looked for {resolved})"))
+            issues.append(
+                Issue(path, f"file {rel!r} not found next to the scenario (looked for {resolved})")
+            )
     for i, c in enumerate(s.cameras):
         if not isinstance(c, CameraFromFile):
             continue
@@ -311,8 +351,13 @@ def check_files(s: Scenario, base_dir: Path) -> list[Issue]:
         resolved = _inside_folder(base_dir, c.from_file)
         if resolved is None or not resolved.is_file():
             what = "resolves outside the scenario's folder" if resolved is None else "not found"
-            issues.append(Issue(path, f"calibration file {c.from_file!r} {what}; expected an "
-                                "OpenCV YAML/XML or calibration.json next to the scenario"))
+            issues.append(
+                Issue(
+                    path,
+                    f"calibration file {c.from_file!r} {what}; expected an "
+                    "OpenCV YAML/XML or calibration.json next to the scenario",
+                )
+            )
             continue
         try:
             cam = c.build(base_dir)
@@ -321,4 +366,3 @@ def check_files(s: Scenario, base_dir: Path) -> list[Issue]:
             continue
         issues.extend(_camera_in_room(s, cam.center, path))
     return issues
-

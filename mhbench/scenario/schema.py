@@ -9,7 +9,6 @@ from mhbench.scenario.model import Scenario
 __all__ = ["scenario_json_schema"]
 
 
-
 def scenario_json_schema() -> dict[str, Any]:
     """The JSON Schema (draft 2020-12) that scenario YAML files follow."""
     schema = Scenario.model_json_schema(mode="validation")
