@@ -41,7 +41,7 @@ EXPECTED: dict[str, tuple[str, str | None, tuple[str, ...]]] = {
         ("same_as = 7 refers to no human", "1, 2"),
     ),
     "texture_escape": ("4:26", "room.floor.path", ("leaves the scenario's folder",)),
-    "texture_absolute": ("5:18", "humans[0].appearance.texture", ("inside the scenario's folder",)),
+    "texture_absolute": ("5:18", "humans[0].appearance.texture", ("not an absolute path",)),
     "principal_point_outside": (
         "6:51",
         "cameras[0].intrinsics.cx",

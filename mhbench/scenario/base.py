@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+from pathlib import PurePosixPath
 from typing import Annotated
 
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field
@@ -10,8 +11,10 @@ from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Fie
 __all__ = [
     "Color",
     "Model",
+    "Name",
     "NonNegative",
     "Positive",
+    "RelativePath",
     "Seconds",
     "Vec2",
     "Vec3",
@@ -56,3 +59,29 @@ def _parse_color(value: object) -> object:
 Unit = Annotated[float, Field(ge=0, le=1)]
 Color = Annotated[tuple[Unit, Unit, Unit], BeforeValidator(_parse_color)]
 """sRGB colour, each channel in 0..1 (or ``'#rrggbb'`` in the file)."""
+
+
+def _relative_inside(v: str) -> str:
+    p = PurePosixPath(v.replace("\\", "/"))
+    if p.is_absolute() or (len(v) > 1 and v[1] == ":"):
+        raise ValueError("expected a path relative to the scenario file, not an absolute path")
+    if ".." in p.parts:
+        raise ValueError(
+            "the path leaves the scenario's folder ('..'); keep the file next to the "
+            "scenario file or below it"
+        )
+    return v
+
+
+RelativePath = Annotated[str, Field(min_length=1), AfterValidator(_relative_inside)]
+"""A file path relative to the scenario file, that stays inside its folder."""
+
+
+def _folder_safe(v: str) -> str:
+    if not v.replace("-", "").replace("_", "").replace(".", "").isalnum():
+        raise ValueError("expected letters, digits, '-', '_' or '.', since it names folders")
+    return v
+
+
+Name = Annotated[str, Field(min_length=1), AfterValidator(_folder_safe)]
+"""A name that is also a folder name: letters, digits, '-', '_', '.'."""

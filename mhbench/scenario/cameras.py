@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path, PurePosixPath
+import re
+from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 from pydantic import Discriminator, Field, Tag, field_validator
 
-from mhbench.scenario.base import Model, Positive, Vec3
+from mhbench.scenario.base import Model, Name, Positive, RelativePath, Vec3
 
 if TYPE_CHECKING:
     from mhbench.camera import Camera
@@ -82,7 +83,7 @@ _DIST_LENGTHS = (0, 4, 5, 8, 12, 14)
 class DefinedCamera(Model):
     """A camera given by its intrinsics, optional distortion and extrinsics."""
 
-    name: str = Field(min_length=1, description="Unique camera name (used in folder names).")
+    name: Name = Field(description="Unique camera name (used in folder names).")
     resolution: tuple[Annotated[int, Field(gt=0)], Annotated[int, Field(gt=0)]] = Field(
         (640, 480), description="(width, height), pixels."
     )
@@ -100,11 +101,6 @@ class DefinedCamera(Model):
         if len(v) not in _DIST_LENGTHS:
             raise ValueError(f"expected 0, 4, 5, 8, 12 or 14 distortion coefficients, got {len(v)}")
         return v
-
-    @field_validator("name")
-    @classmethod
-    def _safe_name(cls, v: str) -> str:
-        return _check_name(v)
 
     def principal_point(self) -> tuple[float, float]:
         """(cx, cy) in pixels, with the centred default filled in."""
@@ -148,26 +144,15 @@ class DefinedCamera(Model):
 class CameraFromFile(Model):
     """A camera read from an OpenCV calibration (YAML/XML) or an mhbench ``calibration.json``."""
 
-    from_file: str = Field(
+    from_file: RelativePath = Field(
         description="Calibration file, relative to the scenario file and inside its folder."
     )
     camera: str | None = Field(
         None, description="Which camera of a multi-camera calibration.json; required if several."
     )
-    name: str | None = Field(None, description="Name to give it; default: the file's name.")
-
-    @field_validator("from_file")
-    @classmethod
-    def _relative(cls, v: str) -> str:
-        p = PurePosixPath(v.replace("\\", "/"))
-        if p.is_absolute() or ".." in p.parts:
-            raise ValueError("expected a path relative to the scenario file and inside its folder")
-        return v
-
-    @field_validator("name")
-    @classmethod
-    def _safe_name(cls, v: str | None) -> str | None:
-        return None if v is None else _check_name(v)
+    name: Name | None = Field(
+        None, description="Name to give it; default: `camera` if given, else the file name's stem."
+    )
 
     def build(self, base_dir: Path) -> Camera:
         """Read the file (relative to ``base_dir``) and return the selected camera."""
@@ -191,15 +176,8 @@ class CameraFromFile(Model):
             raise UserInputError(
                 f"{path}: holds {len(cameras)} cameras ({names}); say which with `camera:`."
             )
-        return cam.with_name(self.name or (self.camera or Path(self.from_file).stem))
-
-
-def _check_name(v: str) -> str:
-    if not v.replace("-", "").replace("_", "").replace(".", "").isalnum():
-        raise ValueError(
-            "expected a name of letters, digits, '-', '_' or '.', since it names folders"
-        )
-    return v
+        stem = re.sub(r"[^A-Za-z0-9._-]", "_", Path(self.from_file).stem)
+        return cam.with_name(self.name or self.camera or stem)
 
 
 def _camera_kind(v: Any) -> str:

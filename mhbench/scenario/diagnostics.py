@@ -16,11 +16,9 @@ from typing import Any, Literal, Union, get_args, get_origin
 from pydantic import BaseModel, ValidationError
 from pydantic_core import ErrorDetails
 
-from mhbench.scenario.yaml_source import YamlSource
+from mhbench.scenario.yaml_source import DataPath, YamlSource
 
 __all__ = ["Diagnostic", "format_path", "from_validation_error"]
-
-DataPath = tuple[str | int, ...]
 
 
 @dataclass(frozen=True)

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-from pathlib import PurePosixPath
 from typing import Annotated, Any, Literal
 
-from pydantic import Discriminator, Field, Tag, field_validator, model_validator
+from pydantic import Discriminator, Field, Tag, model_validator
 
-from mhbench.scenario.base import Color, Model, Positive, Seconds, Vec2
+from mhbench.scenario.base import Color, Model, Positive, RelativePath, Seconds, Vec2
 
 __all__ = [
     "Appearance",
@@ -50,17 +49,9 @@ class ColorAppearance(Model):
 class TextureAppearance(Model):
     """An image texture wrapped around the body."""
 
-    texture: str = Field(description="Image, relative to the scenario file and inside its folder.")
-
-    @field_validator("texture")
-    @classmethod
-    def _relative(cls, v: str) -> str:
-        p = PurePosixPath(v.replace("\\", "/"))
-        if p.is_absolute() or ".." in p.parts:
-            raise ValueError(
-                "the texture path must stay inside the scenario's folder (relative, no '..')"
-            )
-        return v
+    texture: RelativePath = Field(
+        description="Image, relative to the scenario file and inside its folder."
+    )
 
 
 class SameAsAppearance(Model):

@@ -22,7 +22,7 @@ from mhbench.scenario.cameras import (
 from mhbench.scenario.diagnostics import Diagnostic, from_validation_error
 from mhbench.scenario.model import Scenario, Sweep
 from mhbench.scenario.rules import check_files, check_scenario
-from mhbench.scenario.yaml_source import YamlSource, parse_yaml
+from mhbench.scenario.yaml_source import DataPath, YamlSource, parse_yaml
 
 __all__ = ["LoadedScenario", "ScenarioError", "load_scenario", "load_scenarios"]
 
@@ -222,9 +222,7 @@ def _with_bases(
     return _deep_merge(base, {k: v for k, v in data.items() if k != "extends"})
 
 
-def _sweep_origin(
-    path: tuple[str | int, ...], chosen: dict[str, Any]
-) -> tuple[str | int, ...] | None:
+def _sweep_origin(path: DataPath, chosen: dict[str, Any]) -> DataPath | None:
     """The sweep entry that set the value at ``path``, if one did."""
     for key in chosen:
         if key in ("n_humans", "seed"):
@@ -246,8 +244,7 @@ def _validate(
         scenario = Scenario.model_validate(data)
     except ValidationError as exc:
         return None, from_validation_error(exc, data, Scenario)
-    issues = [*check_scenario(scenario), *check_files(scenario, base_dir)]
-    return scenario, [Diagnostic(i.path, i.message) for i in issues]
+    return scenario, [*check_scenario(scenario), *check_files(scenario, base_dir)]
 
 
 def _sweep_problems(data: dict[str, Any], source: YamlSource) -> tuple[Sweep | None, list[str]]:

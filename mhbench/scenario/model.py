@@ -9,7 +9,7 @@ from typing import Any
 
 from pydantic import Field, field_validator, model_validator
 
-from mhbench.scenario.base import Model, Positive
+from mhbench.scenario.base import Model, Name, Positive
 from mhbench.scenario.cameras import CameraSpec
 from mhbench.scenario.humans import Human
 from mhbench.scenario.lights import AreaLight, Light
@@ -62,7 +62,7 @@ class Scenario(Model):
     floor at z = 0, room centred on the origin.
     """
 
-    name: str = Field(min_length=1, description="Scenario name (names the dataset).")
+    name: Name = Field(description="Scenario name (names the dataset folder).")
     description: str = Field("", description="Free text shown in reports.")
     extends: str | None = Field(
         None,
@@ -112,13 +112,6 @@ class Scenario(Model):
         if isinstance(room, dict) and "furniture" in room:
             out["room"] = {**room, "furniture": named(room["furniture"], None)}
         return out
-
-    @field_validator("name")
-    @classmethod
-    def _safe_name(cls, v: str) -> str:
-        if not v.replace("-", "").replace("_", "").replace(".", "").isalnum():
-            raise ValueError("expected letters, digits, '-', '_' or '.', since it names a folder")
-        return v
 
     @property
     def n_frames(self) -> int:

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-from pathlib import PurePosixPath
 from typing import Annotated, Any, ClassVar, Literal
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, model_validator
 
-from mhbench.scenario.base import Color, Model, Positive, Vec2, Vec3
+from mhbench.scenario.base import Color, Model, Positive, RelativePath, Vec2, Vec3
 
 __all__ = [
     "CheckerMaterial",
@@ -42,23 +41,10 @@ class TextureMaterial(Model):
     """An image texture, tiled over the surface."""
 
     type: Literal["texture"] = "texture"
-    path: str = Field(
+    path: RelativePath = Field(
         description="Image file, relative to the scenario file and inside its folder."
     )
     tile_m: Positive = Field(1.0, description="Size of one texture tile on the surface, metres.")
-
-    @field_validator("path")
-    @classmethod
-    def _relative(cls, v: str) -> str:
-        p = PurePosixPath(v.replace("\\", "/"))
-        if p.is_absolute() or (len(v) > 1 and v[1] == ":"):
-            raise ValueError("expected a path relative to the scenario file, not an absolute path")
-        if ".." in p.parts:
-            raise ValueError(
-                "the texture path leaves the scenario's folder ('..'); keep textures "
-                "next to the scenario file or below it"
-            )
-        return v
 
 
 Material = Annotated[ColorMaterial | CheckerMaterial | TextureMaterial, Field(discriminator="type")]

@@ -1,6 +1,6 @@
 """Cross-field rules: what one field alone cannot check.
 
-Each rule yields `Issue`s with the data path of the offending value, so the
+Each rule yields `Diagnostic`s with the data path of the offending value, so the
 loader can point at ``file:line:column``. All issues are collected, not just
 the first.
 """
@@ -11,31 +11,22 @@ import itertools
 import math
 from collections import Counter
 from collections.abc import Iterator
-from dataclasses import dataclass
 from pathlib import Path
 
 from mhbench.errors import UserInputError
 from mhbench.scenario.cameras import CameraFromFile, DefinedCamera
+from mhbench.scenario.diagnostics import Diagnostic
 from mhbench.scenario.humans import PathMotion, Stand, TextureAppearance, Wander
 from mhbench.scenario.lights import Saturate, SwitchOff
 from mhbench.scenario.model import Scenario
 from mhbench.scenario.occluders import MovingBox, RobotArm, StaticBox
 from mhbench.scenario.room import TextureMaterial
+from mhbench.scenario.yaml_source import DataPath
 
-__all__ = ["Issue", "check_files", "check_scenario"]
-
-DataPath = tuple[str | int, ...]
-
-
-@dataclass(frozen=True)
-class Issue:
-    """One broken rule: where (data path) and what was expected."""
-
-    path: DataPath
-    message: str
+__all__ = ["check_files", "check_scenario"]
 
 
-def check_scenario(s: Scenario) -> list[Issue]:
+def check_scenario(s: Scenario) -> list[Diagnostic]:
     """Every cross-field rule that needs no file access."""
     return [
         *_unique_names(s),
@@ -57,21 +48,23 @@ def _room_text(s: Scenario) -> str:
     return f"x in [{-sx / 2:g}, {sx / 2:g}], y in [{-sy / 2:g}, {sy / 2:g}], z in [0, {sz:g}] m"
 
 
-def _duplicates(values: list[object], path: DataPath, field: str, what: str) -> Iterator[Issue]:
+def _duplicates(
+    values: list[object], path: DataPath, field: str, what: str
+) -> Iterator[Diagnostic]:
     counts = Counter(values)
     first: dict[object, int] = {}
     for i, v in enumerate(values):
         if v is None:
             continue
         if counts[v] > 1 and v in first:
-            yield Issue(
+            yield Diagnostic(
                 (*path, i, field),
                 f"duplicate {what} {v!r} (also {path[-1]}[{first[v]}]); expected unique {what}s",
             )
         first.setdefault(v, i)
 
 
-def _unique_names(s: Scenario) -> Iterator[Issue]:
+def _unique_names(s: Scenario) -> Iterator[Diagnostic]:
     yield from _duplicates([h.id for h in s.humans], ("humans",), "id", "human id")
     names = [c.name for c in s.cameras]
     yield from _duplicates(names, ("cameras",), "name", "camera name")
@@ -89,11 +82,11 @@ def _segments_cross(a, b, c, d) -> bool:
     return orient(a, b, c) * orient(a, b, d) < 0 and orient(c, d, a) * orient(c, d, b) < 0
 
 
-def _tracking_area(s: Scenario) -> Iterator[Issue]:
+def _tracking_area(s: Scenario) -> Iterator[Diagnostic]:
     poly = s.tracking_area.polygon
     for i, p in enumerate(poly):
         if not s.room.contains(p):
-            yield Issue(
+            yield Diagnostic(
                 ("tracking_area", "polygon", i),
                 f"vertex {_fmt(p)} is outside the room; expected {_room_text(s)}",
             )
@@ -103,7 +96,7 @@ def _tracking_area(s: Scenario) -> Iterator[Issue]:
             if i == 0 and j == n - 1:
                 continue
             if _segments_cross(poly[i], poly[(i + 1) % n], poly[j], poly[(j + 1) % n]):
-                yield Issue(
+                yield Diagnostic(
                     ("tracking_area", "polygon", j),
                     f"edge {i}-{i + 1} crosses edge {j}-{(j + 1) % n}; expected a simple "
                     "polygon with its vertices in order around it",
@@ -113,26 +106,26 @@ def _tracking_area(s: Scenario) -> Iterator[Issue]:
         poly[i][0] * poly[(i + 1) % n][1] - poly[(i + 1) % n][0] * poly[i][1] for i in range(n)
     )
     if abs(area) < 1e-6:
-        yield Issue(
+        yield Diagnostic(
             ("tracking_area", "polygon"),
             "the polygon has no area; expected >= 3 vertices that are not all on one line",
         )
 
 
-def _cameras(s: Scenario) -> Iterator[Issue]:
+def _cameras(s: Scenario) -> Iterator[Diagnostic]:
     for i, c in enumerate(s.cameras):
         if not isinstance(c, DefinedCamera):
             continue  # checked after reading the file, in check_files
         w, h = c.resolution
         cx, cy = c.principal_point()
         if not (-0.5 <= cx <= w - 0.5):
-            yield Issue(
+            yield Diagnostic(
                 ("cameras", i, "intrinsics", "cx"),
                 f"principal point cx = {cx:g} px is outside the image; expected "
                 f"-0.5 <= cx <= {w - 0.5:g} for width {w}",
             )
         if not (-0.5 <= cy <= h - 0.5):
-            yield Issue(
+            yield Diagnostic(
                 ("cameras", i, "intrinsics", "cy"),
                 f"principal point cy = {cy:g} px is outside the image; expected "
                 f"-0.5 <= cy <= {h - 0.5:g} for height {h}",
@@ -140,35 +133,37 @@ def _cameras(s: Scenario) -> Iterator[Issue]:
         try:
             cam = c.build()
         except ValueError as exc:
-            yield Issue(("cameras", i, "extrinsics"), f"cannot build this camera: {exc}")
+            yield Diagnostic(("cameras", i, "extrinsics"), f"cannot build this camera: {exc}")
             continue
         yield from _camera_in_room(s, cam.center, ("cameras", i, "extrinsics"))
 
 
-def _camera_in_room(s: Scenario, center, path: DataPath) -> Iterator[Issue]:
+def _camera_in_room(s: Scenario, center, path: DataPath) -> Iterator[Diagnostic]:
     p = tuple(float(v) for v in center)
     if not s.room.contains(p):
-        yield Issue(
+        yield Diagnostic(
             path, f"the camera centre {_fmt(p)} is outside the room; expected {_room_text(s)}"
         )
 
 
-def _times(s: Scenario) -> Iterator[Issue]:
+def _times(s: Scenario) -> Iterator[Diagnostic]:
     d = s.duration_s
     msg = f"is after the end of the scenario; expected a time within duration_s = {d:g} s"
     for i, h in enumerate(s.humans):
         m = h.motion
         base = ("humans", i, "motion")
         if m.enter_at_s >= d:
-            yield Issue((*base, "enter_at_s"), f"enter_at_s = {m.enter_at_s:g} s {msg}")
+            yield Diagnostic((*base, "enter_at_s"), f"enter_at_s = {m.enter_at_s:g} s {msg}")
         if m.exit_at_s is not None and m.exit_at_s > d:
-            yield Issue((*base, "exit_at_s"), f"exit_at_s = {m.exit_at_s:g} s {msg}")
+            yield Diagnostic((*base, "exit_at_s"), f"exit_at_s = {m.exit_at_s:g} s {msg}")
         if isinstance(m, PathMotion):
             for j, w in enumerate(m.waypoints):
                 if w.time_s is not None and w.time_s > d:
-                    yield Issue((*base, "waypoints", j, "time_s"), f"time_s = {w.time_s:g} s {msg}")
+                    yield Diagnostic(
+                        (*base, "waypoints", j, "time_s"), f"time_s = {w.time_s:g} s {msg}"
+                    )
                 if w.time_s is not None and w.time_s < m.enter_at_s:
-                    yield Issue(
+                    yield Diagnostic(
                         (*base, "waypoints", j, "time_s"),
                         f"time_s = {w.time_s:g} s is before enter_at_s = "
                         f"{m.enter_at_s:g} s; expected waypoints after the entry",
@@ -178,13 +173,15 @@ def _times(s: Scenario) -> Iterator[Issue]:
             for field in ("time_s", "at_s", "until_s", "start_s", "end_s"):
                 t = getattr(e, field, None)
                 if t is not None and t > d:
-                    yield Issue(("lights", i, "schedule", j, field), f"{field} = {t:g} s {msg}")
+                    yield Diagnostic(
+                        ("lights", i, "schedule", j, field), f"{field} = {t:g} s {msg}"
+                    )
             if (
                 isinstance(e, (SwitchOff, Saturate))
                 and e.until_s is not None
                 and e.until_s <= e.at_s
             ):
-                yield Issue(
+                yield Diagnostic(
                     ("lights", i, "schedule", j, "until_s"),
                     f"until_s = {e.until_s:g} s must be after at_s = {e.at_s:g} s",
                 )
@@ -193,10 +190,12 @@ def _times(s: Scenario) -> Iterator[Issue]:
         field = "path" if isinstance(o, MovingBox) else "motion"
         for j, k in enumerate(keys):
             if k.time_s > d:
-                yield Issue(("occluders", i, field, j, "time_s"), f"time_s = {k.time_s:g} s {msg}")
+                yield Diagnostic(
+                    ("occluders", i, field, j, "time_s"), f"time_s = {k.time_s:g} s {msg}"
+                )
 
 
-def _inside_room(s: Scenario) -> Iterator[Issue]:
+def _inside_room(s: Scenario) -> Iterator[Diagnostic]:
     where = _room_text(s)
     for i, h in enumerate(s.humans):
         m = h.motion
@@ -212,53 +211,55 @@ def _inside_room(s: Scenario) -> Iterator[Issue]:
             points = [((*base, "start"), m.start)]
         for path, p in points:
             if not s.room.contains(p):
-                yield Issue(path, f"floor point {_fmt(p)} is outside the room; expected {where}")
+                yield Diagnostic(
+                    path, f"floor point {_fmt(p)} is outside the room; expected {where}"
+                )
         if h.body.height_m > s.room.size[2]:
-            yield Issue(
+            yield Diagnostic(
                 ("humans", i, "body", "height_m"),
                 f"height_m = {h.body.height_m:g} m is taller than the room ({s.room.size[2]:g} m)",
             )
     for i, light in enumerate(s.lights):
         p = getattr(light, "position", None)
         if p is not None and not s.room.contains(p):
-            yield Issue(
+            yield Diagnostic(
                 ("lights", i, "position"),
                 f"light position {_fmt(p)} is outside the room; expected {where}",
             )
     for i, f in enumerate(s.room.furniture):
         if not s.room.contains(f.position):
-            yield Issue(
+            yield Diagnostic(
                 ("room", "furniture", i, "position"),
                 f"furniture at {_fmt(f.position)} is outside the room; expected {where}",
             )
     for i, o in enumerate(s.occluders):
         if isinstance(o, (StaticBox, RobotArm)) and not s.room.contains(o.position):
-            yield Issue(
+            yield Diagnostic(
                 ("occluders", i, "position"),
                 f"occluder at {_fmt(o.position)} is outside the room; expected {where}",
             )
         if isinstance(o, MovingBox):
             for j, k in enumerate(o.path):
                 if not s.room.contains(k.position[:2]):
-                    yield Issue(
+                    yield Diagnostic(
                         ("occluders", i, "path", j, "position"),
                         f"key position {_fmt(k.position)} is outside the room; expected {where}",
                     )
 
 
-def _references(s: Scenario) -> Iterator[Issue]:
+def _references(s: Scenario) -> Iterator[Diagnostic]:
     ids = {h.id for h in s.humans}
     listed = ", ".join(str(i) for i in sorted(ids)) or "none"
     for i, h in enumerate(s.humans):
         for field, ref in h.references.items():
             path = ("humans", i, *field.split("."))
             if ref == h.id:
-                yield Issue(
+                yield Diagnostic(
                     path,
                     f"{field} = {ref} refers to the human itself; expected the id of another human",
                 )
             elif ref not in ids:
-                yield Issue(
+                yield Diagnostic(
                     path,
                     f"{field} = {ref} refers to no human; expected one of the "
                     f"ids in this scenario: {listed}",
@@ -273,7 +274,7 @@ def _references(s: Scenario) -> Iterator[Issue]:
                 break
             if nxt in seen:
                 chain = " -> ".join(str(x) for x in [*seen, nxt])
-                yield Issue(
+                yield Diagnostic(
                     ("humans", i, "motion", "type"),
                     f"motion references form a cycle ({chain}); expected at least one "
                     "human in the chain to move on its own (path, wander or stand)",
@@ -283,7 +284,7 @@ def _references(s: Scenario) -> Iterator[Issue]:
             cur = by_id[nxt]
 
 
-def _speeds(s: Scenario) -> Iterator[Issue]:
+def _speeds(s: Scenario) -> Iterator[Diagnostic]:
     vmax = s.limits.max_speed_mps
     hint = f"expected at most limits.max_speed_mps = {vmax:g} m/s"
     for i, h in enumerate(s.humans):
@@ -291,7 +292,7 @@ def _speeds(s: Scenario) -> Iterator[Issue]:
         base = ("humans", i, "motion")
         speed = getattr(m, "speed_mps", None)
         if speed is not None and speed > vmax:
-            yield Issue(
+            yield Diagnostic(
                 (*base, "speed_mps"),
                 f"speed_mps = {speed:g} m/s is not plausible for a walking human; {hint}",
             )
@@ -304,7 +305,7 @@ def _speeds(s: Scenario) -> Iterator[Issue]:
             walk_time = wps[-1].time_s - wps[0].time_s - sum(w.pause_s for w in wps[:-1])
             if walk_time <= 0 or length / walk_time > vmax:
                 v = math.inf if walk_time <= 0 else length / walk_time
-                yield Issue(
+                yield Diagnostic(
                     (*base, "waypoints", b, "time_s"),
                     f"reaching waypoint {b} at {wps[-1].time_s:g} s needs {v:.2f} m/s "
                     f"over {length:.2f} m from waypoint {a}; {hint}",
@@ -320,9 +321,9 @@ def _inside_folder(base_dir: Path, rel: str) -> Path | None:
     return path
 
 
-def check_files(s: Scenario, base_dir: Path) -> list[Issue]:
+def check_files(s: Scenario, base_dir: Path) -> list[Diagnostic]:
     """Rules that read files: textures and calibration files exist, inside ``base_dir``."""
-    issues: list[Issue] = []
+    issues: list[Diagnostic] = []
     refs: list[tuple[DataPath, str]] = []
     for name, mat in (("floor", s.room.floor), ("walls", s.room.walls)):
         if isinstance(mat, TextureMaterial):
@@ -334,7 +335,7 @@ def check_files(s: Scenario, base_dir: Path) -> list[Issue]:
         resolved = _inside_folder(base_dir, rel)
         if resolved is None:
             issues.append(
-                Issue(
+                Diagnostic(
                     path,
                     f"{rel!r} resolves outside the scenario's folder "
                     f"{base_dir}; expected a file inside it",
@@ -342,7 +343,9 @@ def check_files(s: Scenario, base_dir: Path) -> list[Issue]:
             )
         elif not resolved.is_file():
             issues.append(
-                Issue(path, f"file {rel!r} not found next to the scenario (looked for {resolved})")
+                Diagnostic(
+                    path, f"file {rel!r} not found next to the scenario (looked for {resolved})"
+                )
             )
     for i, c in enumerate(s.cameras):
         if not isinstance(c, CameraFromFile):
@@ -352,7 +355,7 @@ def check_files(s: Scenario, base_dir: Path) -> list[Issue]:
         if resolved is None or not resolved.is_file():
             what = "resolves outside the scenario's folder" if resolved is None else "not found"
             issues.append(
-                Issue(
+                Diagnostic(
                     path,
                     f"calibration file {c.from_file!r} {what}; expected an "
                     "OpenCV YAML/XML or calibration.json next to the scenario",
@@ -362,7 +365,7 @@ def check_files(s: Scenario, base_dir: Path) -> list[Issue]:
         try:
             cam = c.build(base_dir)
         except UserInputError as exc:
-            issues.append(Issue(path, f"cannot read the calibration: {exc}"))
+            issues.append(Diagnostic(path, f"cannot read the calibration: {exc}"))
             continue
         issues.extend(_camera_in_room(s, cam.center, path))
     return issues

@@ -15,9 +15,10 @@ import yaml
 
 from mhbench.errors import UserInputError
 
-__all__ = ["Position", "YamlSource", "parse_yaml"]
+__all__ = ["DataPath", "Position", "YamlSource", "parse_yaml"]
 
 DataPath = tuple[str | int, ...]
+"""Where a value sits in the parsed data: mapping keys and list indices."""
 
 
 @dataclass(frozen=True)
