@@ -78,21 +78,33 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes | Callable[[], 
 class AtomicDirectory:
     """A directory built under a temporary sibling name and renamed into place.
 
-    ``path`` is the temporary directory to fill; :meth:`commit` renames it to
+    ``path`` is the temporary directory to fill (a fresh hidden sibling of
+    ``final``, or the given ``staging`` folder, which may already hold the
+    files of an interrupted run); :meth:`commit` renames it to
     ``final`` (replacing an existing ``final`` only with ``overwrite=True``:
     the old one is first renamed aside, then removed), :meth:`abort` removes
     it. Used as a context manager, the block commits on normal exit and
     aborts on an exception.
     """
 
-    def __init__(self, final: str | os.PathLike[str], *, overwrite: bool = False) -> None:
+    def __init__(
+        self,
+        final: str | os.PathLike[str],
+        *,
+        overwrite: bool = False,
+        staging: str | os.PathLike[str] | None = None,
+    ) -> None:
         self.final = Path(final)
         self.overwrite = overwrite
         if self.final.exists() and not overwrite:
             raise UserInputError(f"{self.final} already exists; pass overwrite=True to replace it")
         self.final.parent.mkdir(parents=True, exist_ok=True)
-        self.path = self.final.with_name(f".{self.final.name}.partial-{secrets.token_hex(4)}")
-        self.path.mkdir()
+        if staging is None:
+            self.path = self.final.with_name(f".{self.final.name}.partial-{secrets.token_hex(4)}")
+            self.path.mkdir()
+        else:  # a known folder, kept between runs so that an interrupted build resumes
+            self.path = Path(staging)
+            self.path.mkdir(parents=True, exist_ok=True)
         self._done = False
 
     @property

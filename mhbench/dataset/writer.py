@@ -54,7 +54,9 @@ class DatasetWriter:
 
     Use it as a context manager: an exception in the block, or leaving the
     block without :meth:`finalize`, removes the staging folder (the latter
-    also raises). ``overwrite=True`` replaces an existing dataset at ``root``
+    also raises). A generator that resumes passes its own ``staging`` folder
+    and ``keep_on_error=True``: files already there are kept, and an
+    exception leaves them for the next run. ``overwrite=True`` replaces an existing dataset at ``root``
     (a folder holding a ``manifest.json``), never another kind of folder.
 
     Example::
@@ -68,8 +70,16 @@ class DatasetWriter:
             w.finalize(seed=1, fps=25.0, n_frames=150)
     """
 
-    def __init__(self, root: str | os.PathLike[str], *, overwrite: bool = False) -> None:
+    def __init__(
+        self,
+        root: str | os.PathLike[str],
+        *,
+        overwrite: bool = False,
+        staging: str | os.PathLike[str] | None = None,
+        keep_on_error: bool = False,
+    ) -> None:
         self.root = Path(root)
+        self.keep_on_error = keep_on_error
         if self.root.exists():
             if not overwrite:
                 raise UserInputError(
@@ -82,7 +92,7 @@ class DatasetWriter:
                     f"refusing to replace {self.root}: it is not an mhbench dataset "
                     f"(no {MANIFEST}); remove it yourself or choose another output folder"
                 )
-        self._dir = AtomicDirectory(self.root, overwrite=overwrite)
+        self._dir = AtomicDirectory(self.root, overwrite=overwrite, staging=staging)
 
     @property
     def staging(self) -> Path:
@@ -249,6 +259,8 @@ class DatasetWriter:
     ) -> None:
         if self._dir.done:
             return
+        if exc_type is not None and self.keep_on_error:
+            return  # the staging folder stays for a resumed run
         self._dir.abort()
         if exc_type is None:
             raise MhbenchError(

@@ -13,7 +13,7 @@ from mhbench.scenario.base import Model, Name, Positive
 from mhbench.scenario.cameras import CameraSpec
 from mhbench.scenario.humans import Human
 from mhbench.scenario.lights import AreaLight, Light
-from mhbench.scenario.occluders import Occluder
+from mhbench.scenario.occluders import Marker, Occluder
 from mhbench.scenario.render import Outputs, Render
 from mhbench.scenario.room import Room, TrackingArea
 
@@ -22,7 +22,7 @@ __all__ = ["Limits", "Scenario", "Sweep"]
 
 def _ceiling_panels() -> list[Light]:
     return [
-        AreaLight(name=f"panel-{i}", position=(x, y, 2.9), size=(1.2, 0.6), power_w=400.0)
+        AreaLight(name=f"panel-{i}", position=(x, y, 2.9), size=(1.2, 0.6), power_w=100.0)
         for i, (x, y) in enumerate(((-1.5, -1.5), (1.5, -1.5), (1.5, 1.5), (-1.5, 1.5)))
     ]
 
@@ -77,10 +77,13 @@ class Scenario(Model):
     cameras: list[CameraSpec] = Field(min_length=1, description="Cameras (at least one).")
     lights: list[Light] = Field(
         default_factory=_ceiling_panels,
-        description="Lights; default: four 400 W ceiling panels.",
+        description="Lights; default: four 100 W ceiling panels.",
     )
     humans: list[Human] = Field(default_factory=list, description="Targets.")
     occluders: list[Occluder] = Field(default_factory=list, description="Static or moving.")
+    markers: list[Marker] = Field(
+        default_factory=list, description="Emissive calibration markers at known 3D points."
+    )
     render: Render = Field(Render(), description="Render settings.")
     outputs: Outputs = Field(Outputs(), description="What to write.")
     limits: Limits = Field(Limits(), description="Plausibility limits of validation.")
@@ -108,6 +111,8 @@ class Scenario(Model):
             out["lights"] = named(out["lights"], "light")
         if "occluders" in out:
             out["occluders"] = named(out["occluders"], None)
+        if "markers" in out:
+            out["markers"] = named(out["markers"], "marker")
         room = out.get("room")
         if isinstance(room, dict) and "furniture" in room:
             out["room"] = {**room, "furniture": named(room["furniture"], None)}

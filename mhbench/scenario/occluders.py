@@ -6,10 +6,10 @@ from typing import Annotated, Literal
 
 from pydantic import Field, model_validator
 
-from mhbench.scenario.base import Model, Positive, Seconds, Vec2, Vec3
+from mhbench.scenario.base import Color, Model, Positive, Seconds, Vec2, Vec3
 from mhbench.scenario.room import ColorMaterial, Material
 
-__all__ = ["MovingBox", "Occluder", "PoseKey", "RobotArm", "RobotKey", "StaticBox"]
+__all__ = ["Marker", "MovingBox", "Occluder", "PoseKey", "RobotArm", "RobotKey", "StaticBox"]
 
 
 class StaticBox(Model):
@@ -103,3 +103,17 @@ class RobotArm(Model):
 
 
 Occluder = Annotated[StaticBox | MovingBox | RobotArm, Field(discriminator="type")]
+
+
+class Marker(Model):
+    """A small emissive sphere at a known point: checks the camera model in the rendered images.
+
+    It glows whatever the lighting, so its pixel centroid can be compared
+    with the projection of ``position`` through ``calibration.json``.
+    """
+
+    name: str | None = Field(None, description="Unique name; default 'marker-<index>'.")
+    position: Vec3 = Field(description="Centre (x, y, z), metres.")
+    radius_m: Positive = Field(0.03, description="Radius, metres.")
+    color: Color = Field((1.0, 1.0, 1.0), description="Emitted sRGB colour.")
+    strength: Positive = Field(4.0, description="Emission strength (Blender units).")

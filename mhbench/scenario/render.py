@@ -37,14 +37,17 @@ class Render(Model):
 
 
 class LightingThresholds(Model):
-    """Thresholds that label a frame's lighting from its mean V (HSV value, 0..255)."""
+    """Thresholds that label a frame's lighting from the scheduled light level.
+
+    The light level is the power of all lights at that frame over their
+    nominal power (1 = the scenario's lighting as written; suns count as
+    strength times floor area).
+    """
 
     insufficient_below: float = Field(
-        60.0, ge=0, le=255, description="Mean V below this is 'insufficient'."
+        0.3, ge=0, description="Light level below this is 'insufficient'."
     )
-    saturated_above: float = Field(
-        190.0, ge=0, le=255, description="Mean V above this is 'saturated'."
-    )
+    saturated_above: float = Field(3.0, ge=0, description="Light level above this is 'saturated'.")
 
 
 class Outputs(Model):

@@ -70,6 +70,7 @@ def _unique_names(s: Scenario) -> Iterator[Diagnostic]:
     yield from _duplicates(names, ("cameras",), "name", "camera name")
     yield from _duplicates([lt.name for lt in s.lights], ("lights",), "name", "light name")
     yield from _duplicates([o.name for o in s.occluders], ("occluders",), "name", "occluder name")
+    yield from _duplicates([m.name for m in s.markers], ("markers",), "name", "marker name")
     yield from _duplicates(
         [f.name for f in s.room.furniture], ("room", "furniture"), "name", "furniture name"
     )
@@ -225,6 +226,12 @@ def _inside_room(s: Scenario) -> Iterator[Diagnostic]:
             yield Diagnostic(
                 ("lights", i, "position"),
                 f"light position {_fmt(p)} is outside the room; expected {where}",
+            )
+    for i, m in enumerate(s.markers):
+        if not s.room.contains(m.position):
+            yield Diagnostic(
+                ("markers", i, "position"),
+                f"marker position {_fmt(m.position)} is outside the room; expected {where}",
             )
     for i, f in enumerate(s.room.furniture):
         if not s.room.contains(f.position):

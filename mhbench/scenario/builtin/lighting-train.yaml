@@ -7,10 +7,10 @@ extends: paper-lab
 seed: 41
 duration_s: 60
 lights:
-  - {type: area, name: panel-sw, position: [-1.5, -1.5, 2.95], power_w: 400, schedule: [{type: random_levels, every_s: 0.4, low: 0.01, high: 12.0}]}
-  - {type: area, name: panel-se, position: [1.5, -1.5, 2.95], power_w: 400, schedule: [{type: random_levels, every_s: 0.4, low: 0.01, high: 12.0}]}
-  - {type: area, name: panel-ne, position: [1.5, 1.5, 2.95], power_w: 400, schedule: [{type: random_levels, every_s: 0.4, low: 0.01, high: 12.0}]}
-  - {type: area, name: panel-nw, position: [-1.5, 1.5, 2.95], power_w: 400, schedule: [{type: random_levels, every_s: 0.4, low: 0.01, high: 12.0}]}
+  - {type: area, name: panel-sw, position: [-1.5, -1.5, 2.95], power_w: 100, schedule: [{type: random_levels, every_s: 0.4, low: 0.01, high: 12.0}]}
+  - {type: area, name: panel-se, position: [1.5, -1.5, 2.95], power_w: 100, schedule: [{type: random_levels, every_s: 0.4, low: 0.01, high: 12.0}]}
+  - {type: area, name: panel-ne, position: [1.5, 1.5, 2.95], power_w: 100, schedule: [{type: random_levels, every_s: 0.4, low: 0.01, high: 12.0}]}
+  - {type: area, name: panel-nw, position: [-1.5, 1.5, 2.95], power_w: 100, schedule: [{type: random_levels, every_s: 0.4, low: 0.01, high: 12.0}]}
   - {type: sun, name: window, direction: [0.4, 0.3, -1.0], strength: 0.5, schedule: [{type: random_levels, every_s: 1.3, low: 0.02, high: 10.0}]}
 humans:
   - id: 1

@@ -6,14 +6,14 @@ extends: paper-lab
 seed: 14
 duration_s: 20
 lights:
-  - {type: area, name: panel-sw, position: [-1.5, -1.5, 2.95], power_w: 400,
+  - {type: area, name: panel-sw, position: [-1.5, -1.5, 2.95], power_w: 100,
      schedule: [{type: switch_off, at_s: 5.0, until_s: 7.0}, {type: saturate, at_s: 11.0, until_s: 13.0, factor: 6.0}]}
-  - {type: area, name: panel-se, position: [1.5, -1.5, 2.95], power_w: 400,
+  - {type: area, name: panel-se, position: [1.5, -1.5, 2.95], power_w: 100,
      schedule: [{type: switch_off, at_s: 5.0, until_s: 7.0}, {type: saturate, at_s: 11.0, until_s: 13.0, factor: 6.0}]}
-  - {type: area, name: panel-ne, position: [1.5, 1.5, 2.95], power_w: 400,
+  - {type: area, name: panel-ne, position: [1.5, 1.5, 2.95], power_w: 100,
      schedule: [{type: dim, at_s: 5.0, to: 0.1, over_s: 0.0}, {type: keyframe, time_s: 7.0, factor: 1.0, interpolation: step},
                 {type: flicker, start_s: 16.0, end_s: 17.5, rate_hz: 3.0, low: 0.05}]}
-  - {type: area, name: panel-nw, position: [-1.5, 1.5, 2.95], power_w: 400,
+  - {type: area, name: panel-nw, position: [-1.5, 1.5, 2.95], power_w: 100,
      schedule: [{type: dim, at_s: 5.0, to: 0.1, over_s: 0.0}, {type: keyframe, time_s: 7.0, factor: 1.0, interpolation: step},
                 {type: flicker, start_s: 16.0, end_s: 17.5, rate_hz: 3.0, low: 0.05}]}
 humans:

@@ -6,13 +6,13 @@ extends: paper-lab
 seed: 13
 duration_s: 16
 lights:
-  - {type: area, name: panel-sw, position: [-1.5, -1.5, 2.95], power_w: 400,
+  - {type: area, name: panel-sw, position: [-1.5, -1.5, 2.95], power_w: 100,
      schedule: [{type: dim, at_s: 8.0, to: 0.08, over_s: 1.0}]}
-  - {type: area, name: panel-se, position: [1.5, -1.5, 2.95], power_w: 400,
+  - {type: area, name: panel-se, position: [1.5, -1.5, 2.95], power_w: 100,
      schedule: [{type: dim, at_s: 8.0, to: 0.08, over_s: 1.0}]}
-  - {type: area, name: panel-ne, position: [1.5, 1.5, 2.95], power_w: 400,
+  - {type: area, name: panel-ne, position: [1.5, 1.5, 2.95], power_w: 100,
      schedule: [{type: dim, at_s: 8.0, to: 0.08, over_s: 1.0}]}
-  - {type: area, name: panel-nw, position: [-1.5, 1.5, 2.95], power_w: 400,
+  - {type: area, name: panel-nw, position: [-1.5, 1.5, 2.95], power_w: 100,
      schedule: [{type: dim, at_s: 8.0, to: 0.08, over_s: 1.0}]}
 humans:
   - id: 1

@@ -35,8 +35,8 @@ cameras:
     intrinsics: {type: pinhole, fx: 422.7, fy: 419.1, cx: 318.6, cy: 236.5}
     extrinsics: {type: look_at, position: [-2.8, 2.8, 2.6], look_at: [0.0, 0.0, 0.9]}
 lights:
-  - {type: area, name: panel-sw, position: [-1.5, -1.5, 2.95], size: [1.2, 0.6], power_w: 400}
-  - {type: area, name: panel-se, position: [1.5, -1.5, 2.95], size: [1.2, 0.6], power_w: 400}
-  - {type: area, name: panel-ne, position: [1.5, 1.5, 2.95], size: [1.2, 0.6], power_w: 400}
-  - {type: area, name: panel-nw, position: [-1.5, 1.5, 2.95], size: [1.2, 0.6], power_w: 400}
+  - {type: area, name: panel-sw, position: [-1.5, -1.5, 2.95], size: [1.2, 0.6], power_w: 100}
+  - {type: area, name: panel-se, position: [1.5, -1.5, 2.95], size: [1.2, 0.6], power_w: 100}
+  - {type: area, name: panel-ne, position: [1.5, 1.5, 2.95], size: [1.2, 0.6], power_w: 100}
+  - {type: area, name: panel-nw, position: [-1.5, 1.5, 2.95], size: [1.2, 0.6], power_w: 100}
 render: {engine: cycles, samples: 4, max_bounces: 0, denoise: false}

@@ -1,0 +1,148 @@
+"""Render settings and the raw per-frame outputs (multilayer EXR passes, scene state).
+
+Each camera image is written as one multilayer OpenEXR file holding the
+scene-linear colour (``Combined``), the object-index pass (``IndexOB``, the
+instance mask) and, when asked, depth (``Depth``). The host turns them into
+the dataset's PNG frames and ground truth; nothing here depends on them.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import bpy
+import numpy as np
+
+from .scene import BuiltScene
+
+__all__ = [
+    "capture_state",
+    "configure",
+    "read_back_cameras",
+    "render_camera",
+    "write_json",
+    "write_part_geometry",
+]
+
+
+def configure(job: dict[str, Any]) -> None:
+    """Engine, samples, passes and output format; no time stamps, fixed seed."""
+    scene = bpy.context.scene
+    r = job["render"]
+    render = scene.render
+    render.engine = "CYCLES" if r["engine"] == "cycles" else "BLENDER_WORKBENCH"
+    render.resolution_percentage = 100
+    render.use_stamp = False
+    render.dither_intensity = 0.0
+    render.use_persistent_data = bool(r.get("persistent_data", True))
+    render.use_motion_blur = bool(r["motion_blur"])
+    render.motion_blur_shutter = float(r["shutter"])
+    if r.get("threads"):
+        render.threads_mode = "FIXED"
+        render.threads = int(r["threads"])
+    if r["engine"] == "cycles":
+        c = scene.cycles
+        c.device = "CPU"
+        c.samples = int(r["samples"])
+        c.use_adaptive_sampling = False
+        c.max_bounces = int(r["max_bounces"])
+        c.diffuse_bounces = c.glossy_bounces = int(r["max_bounces"])
+        c.transparent_max_bounces = 4
+        c.use_denoising = bool(r["denoise"])
+        c.seed = 0
+        c.use_animated_seed = False
+    else:
+        shading = scene.display.shading
+        shading.light = "STUDIO"
+        shading.color_type = "MATERIAL"
+    layer = scene.view_layers[0]
+    layer.use_pass_object_index = r["engine"] == "cycles"
+    layer.use_pass_z = bool(job["passes"]["depth"])
+    settings = render.image_settings
+    settings.media_type = "MULTI_LAYER_IMAGE"
+    settings.file_format = "OPEN_EXR_MULTILAYER"
+    settings.color_depth = "32"
+    settings.exr_codec = "ZIP"
+
+
+def render_camera(job: dict[str, Any], built: BuiltScene, camera: str, path: Path) -> None:
+    """Render the current frame from ``camera`` into ``path`` (EXR), atomically."""
+    scene = bpy.context.scene
+    spec = next(c for c in job["cameras"] if c["name"] == camera)
+    b = spec["blender"]
+    scene.camera = built.cameras[camera]
+    scene.render.resolution_x = b["resolution_x"]
+    scene.render.resolution_y = b["resolution_y"]
+    scene.render.pixel_aspect_x = b["pixel_aspect_x"]
+    scene.render.pixel_aspect_y = b["pixel_aspect_y"]
+    tmp = path.with_name(f".{path.stem}.partial.exr")
+    scene.render.filepath = str(tmp)
+    bpy.ops.render.render(write_still=True)
+    os.replace(tmp, path)
+
+
+def read_back_cameras(built: BuiltScene, job: dict[str, Any]) -> list[dict[str, Any]]:
+    """Every camera as Blender holds it (the ground truth of calibration.json)."""
+    out = []
+    for spec in job["cameras"]:
+        obj = built.cameras[spec["name"]]
+        data = obj.data
+        out.append(
+            {
+                "name": spec["name"],
+                "lens_mm": data.lens,
+                "sensor_width_mm": data.sensor_width,
+                "sensor_height_mm": data.sensor_height,
+                "sensor_fit": data.sensor_fit,
+                "shift_x": data.shift_x,
+                "shift_y": data.shift_y,
+                "resolution_x": spec["blender"]["resolution_x"],
+                "resolution_y": spec["blender"]["resolution_y"],
+                "pixel_aspect_x": spec["blender"]["pixel_aspect_x"],
+                "pixel_aspect_y": spec["blender"]["pixel_aspect_y"],
+                "matrix_world": [list(row) for row in obj.matrix_world],
+                "clip_start": data.clip_start,
+                "clip_end": data.clip_end,
+            }
+        )
+    return out
+
+
+def _matrix(obj: bpy.types.Object) -> np.ndarray:
+    return np.array(obj.matrix_world, dtype=np.float64)
+
+
+def write_part_geometry(built: BuiltScene, path: Path) -> None:
+    """Local vertices of every human part (their world pose comes per frame)."""
+    arrays = {}
+    for rig in built.humans:
+        for k, part in enumerate(rig.parts):
+            verts = np.array([v.co[:] for v in part.data.vertices], dtype=np.float64)
+            arrays[f"h{rig.target_id}_p{k}"] = verts
+    np.savez(path, **arrays)
+
+
+def capture_state(built: BuiltScene) -> dict[str, Any]:
+    """The evaluated scene at the current frame: human roots and parts, light energies."""
+    humans = []
+    for rig in built.humans:
+        humans.append(
+            {
+                "id": rig.target_id,
+                "root": _matrix(rig.root).tolist(),
+                "parts": [_matrix(p).tolist() for p in rig.parts],
+                "hidden": bool(rig.parts[0].hide_render),
+            }
+        )
+    lights = {obj.name: float(obj.data.energy) for obj in built.lights}
+    return {"frame": bpy.context.scene.frame_current, "humans": humans, "lights": lights}
+
+
+def write_json(data: Any, path: Path) -> None:
+    """Write JSON atomically (temporary name, then rename)."""
+    tmp = path.with_name(f".{path.name}.partial")
+    tmp.write_text(json.dumps(data, sort_keys=True), encoding="utf-8")
+    os.replace(tmp, path)

@@ -1,0 +1,124 @@
+"""The Blender worker: build a job's scene and render its shard.
+
+Run under the ``bpy`` wheel::
+
+    python -m mhbench.blender_scenes.worker JOB.json
+
+or under a Blender executable (a user's GPU build)::
+
+    blender --background --factory-startup --python-exit-code 3 \\
+        --python <path>/blender_scenes/worker.py -- JOB.json
+
+It reads only the job file and writes only below the job's ``output_dir``:
+``cameras.json`` (the cameras as Blender holds them), ``parts.npz`` (human
+part geometry), and per frame ``state/<frame>.json`` and
+``<camera>/<frame>.exr``; plates go to ``plates/<camera>/<name>.exr``. Every
+file is written under a temporary name and renamed when complete; a frame
+already rendered (all its files present) is skipped, so a killed worker
+resumes where it stopped. Progress lines ``MHBENCH-PROGRESS <frame> <camera>``
+go to stdout for the host's progress bar.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import sys
+from pathlib import Path
+
+
+def _package() -> str:
+    """Import name of this package: ``mhbench.blender_scenes``, or, under a Blender
+    executable whose Python has no mhbench, this folder as a top-level package
+    (its modules import each other relatively and need only bpy and numpy).
+    """
+    try:
+        import mhbench.blender_scenes as pkg
+    except ImportError:
+        here = Path(__file__).resolve().parent
+        sys.path.insert(0, str(here.parent))
+        pkg = importlib.import_module(here.name)
+    return pkg.__name__
+
+
+def _job_path(argv: list[str]) -> Path:
+    args = argv[argv.index("--") + 1 :] if "--" in argv else argv[1:]
+    if len(args) != 1:
+        raise SystemExit(
+            "usage: worker.py JOB.json  (under blender: ... --python worker.py -- JOB.json)"
+        )
+    return Path(args[0])
+
+
+def run(job: dict, package: str) -> None:
+    """Build the scene and render every (frame, camera) of the job's shard."""
+    import bpy
+
+    render = importlib.import_module(f"{package}.render")
+    build_scene = importlib.import_module(f"{package}.scene").build_scene
+    capture_state, configure, render_camera = (
+        render.capture_state,
+        render.configure,
+        render.render_camera,
+    )
+    write_json = render.write_json
+
+    bpy.ops.wm.read_factory_settings(use_empty=True)
+    print(f"MHBENCH-BLENDER {bpy.app.version_string}", flush=True)
+    out = Path(job["output_dir"])
+    (out / "state").mkdir(parents=True, exist_ok=True)
+    built = build_scene(job)
+    configure(job)
+    write_json(render.read_back_cameras(built, job), out / "cameras.json")
+    if not (out / "parts.npz").exists():
+        tmp = out / ".parts.partial.npz"
+        render.write_part_geometry(built, tmp)
+        tmp.replace(out / "parts.npz")
+    scene = bpy.context.scene
+    cameras = job["shard"]["cameras"]
+    for cam in cameras:
+        (out / cam).mkdir(exist_ok=True)
+    start, stop = job["shard"]["frames"]
+    for frame in range(start, stop):
+        state_path = out / "state" / f"{frame:06d}.json"
+        images = [out / cam / f"{frame:06d}.exr" for cam in cameras]
+        if state_path.exists() and all(p.exists() for p in images):
+            print(f"MHBENCH-PROGRESS {frame} skipped", flush=True)
+            continue
+        scene.frame_set(frame)
+        write_json(
+            capture_state(built), state_path
+        )  # before the images: the host reads it with them
+        for cam, path in zip(cameras, images, strict=True):
+            if not path.exists():
+                render_camera(job, built, cam, path)
+            print(f"MHBENCH-PROGRESS {frame} {cam}", flush=True)
+    plates = job["shard"].get("plates", [])
+    if plates:  # empty-scene plates: humans' visibility keys removed, humans hidden
+        for rig in built.humans:
+            for part in rig.parts:
+                part.animation_data_clear()
+                part.hide_render = True
+    for plate in plates:
+        scene.frame_set(plate["frame"])
+        for cam in cameras:
+            path = out / "plates" / cam / f"{plate['name']}.exr"
+            path.parent.mkdir(parents=True, exist_ok=True)
+            if not path.exists():
+                render_camera(job, built, cam, path)
+            print(f"MHBENCH-PROGRESS plate {cam}", flush=True)
+    (out / "DONE").write_text("ok\n", encoding="utf-8")
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Entry point: ``worker.py [--] JOB.json``."""
+    package = _package()
+    path = _job_path(sys.argv if argv is None else argv)
+    job = json.loads(path.read_text(encoding="utf-8"))
+    if job.get("format") != "mhbench-render-job" or job.get("version") != 1:
+        raise SystemExit(f"{path}: not an mhbench render job (version 1)")
+    run(job, package)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,87 @@
+"""The pinhole camera Blender renders for each dataset camera.
+
+Blender renders pinhole images only. A camera with lens distortion is
+rendered as a pinhole with the same focal lengths and a margin wide enough to
+cover the distorted view, then warped into the distorted image with OpenCV's
+model (`distortion_maps`); its ground truth follows the same model.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from mhbench.camera import Camera
+
+__all__ = ["RenderCamera", "render_camera"]
+
+MARGIN_PX = 2
+"""Extra pinhole pixels around the undistorted footprint of a distorted image."""
+
+
+@dataclass(frozen=True)
+class RenderCamera:
+    """A dataset camera and the pinhole camera that Blender renders for it."""
+
+    camera: Camera
+    pinhole: Camera
+
+    @property
+    def needs_warp(self) -> bool:
+        """Whether the render must be warped into the distorted image."""
+        return self.camera.has_distortion
+
+    def distortion_maps(self) -> tuple[np.ndarray, np.ndarray]:
+        """``cv2.remap`` maps (H, W) float32: output pixel -> pinhole render pixel.
+
+        Uses ``cv2.undistortPoints`` on the output pixel grid, as OpenCV users
+        would; nearest-neighbour remapping of masks and linear remapping of
+        colour both use these maps.
+        """
+        import cv2
+
+        cam = self.camera
+        u, v = np.meshgrid(
+            np.arange(cam.width, dtype=np.float64), np.arange(cam.height, dtype=np.float64)
+        )
+        pts = np.stack([u.ravel(), v.ravel()], axis=1).reshape(-1, 1, 2)
+        criteria = (cv2.TERM_CRITERIA_COUNT | cv2.TERM_CRITERIA_EPS, 40, 1e-10)
+        uv = cv2.undistortPoints(pts, cam.K, cam.dist, None, None, self.pinhole.K, criteria)
+        uv = uv.reshape(cam.height, cam.width, 2)
+        return uv[..., 0].astype(np.float32), uv[..., 1].astype(np.float32)
+
+
+def render_camera(camera: Camera) -> RenderCamera:
+    """The pinhole Blender renders for ``camera`` (the camera itself without distortion)."""
+    if not camera.has_distortion:
+        return RenderCamera(camera, camera)
+    w, h = camera.width, camera.height
+    n = 64
+    border = np.concatenate(
+        [
+            np.column_stack([np.linspace(-0.5, w - 0.5, n), np.full(n, -0.5)]),
+            np.column_stack([np.linspace(-0.5, w - 0.5, n), np.full(n, h - 0.5)]),
+            np.column_stack([np.full(n, -0.5), np.linspace(-0.5, h - 0.5, n)]),
+            np.column_stack([np.full(n, w - 0.5), np.linspace(-0.5, h - 0.5, n)]),
+        ]
+    )
+    ideal = camera.undistort_pixels(border, iterations=40, to_pixels=True)
+    x0 = math.floor(ideal[:, 0].min()) - MARGIN_PX
+    y0 = math.floor(ideal[:, 1].min()) - MARGIN_PX
+    x1 = math.ceil(ideal[:, 0].max()) + MARGIN_PX
+    y1 = math.ceil(ideal[:, 1].max()) + MARGIN_PX
+    K = camera.K.copy()
+    K[0, 2] -= x0
+    K[1, 2] -= y0
+    pinhole = Camera(
+        K=K,
+        dist=(),
+        R=camera.R,
+        t=camera.t,
+        width=x1 - x0 + 1,
+        height=y1 - y0 + 1,
+        name=camera.name,
+    )
+    return RenderCamera(camera, pinhole)

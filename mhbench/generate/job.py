@@ -1,0 +1,287 @@
+"""The render job: everything the Blender worker needs, as plain JSON.
+
+The host resolves the scenario into numbers (metres, radians, watts per
+frame, keyed poses at every frame) so that the worker only builds objects.
+Format ``mhbench-render-job`` version 1; `mhbench.blender_scenes.worker`
+reads it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from mhbench.camera import to_blender
+from mhbench.generate.cameras import RenderCamera
+from mhbench.scenario import LoadedScenario, Scenario
+from mhbench.scenario.humans import ColorAppearance, SameAsAppearance, TextureAppearance
+from mhbench.scenario.lights import AreaLight, PointLight, SpotLight, SunLight, power_factor
+from mhbench.scenario.motion import Track
+from mhbench.scenario.occluders import MovingBox, RobotArm, StaticBox
+from mhbench.scenario.render import Render
+
+__all__ = ["PassIndex", "Shard", "light_weights", "scene_job", "shard_job"]
+
+JOB_FORMAT = "mhbench-render-job"
+JOB_VERSION = 1
+
+
+class PassIndex:
+    """Object-index values of the instance pass (0 = background, furniture, walls)."""
+
+    MARKER_BASE = 10_000
+    MOVING_BASE = 20_000
+
+    @staticmethod
+    def human(i: int) -> int:
+        """Pass index of the i-th human of the scenario (1-based)."""
+        return i + 1
+
+
+@dataclass(frozen=True)
+class Shard:
+    """One unit of rendering: some cameras over the frames [start, stop)."""
+
+    id: str
+    cameras: tuple[str, ...]
+    start: int
+    stop: int
+    plates: tuple[tuple[str, int], ...] = ()
+    """Empty-scene plates (name, frame) this shard renders for its cameras."""
+
+
+def _material(spec: Any, base_dir: Path) -> dict[str, Any]:
+    data = spec.model_dump(mode="json")
+    if data["type"] == "texture":
+        data["path"] = str((base_dir / data["path"]).resolve())
+    return data
+
+
+def _appearance(s: Scenario, i: int, base_dir: Path) -> dict[str, Any]:
+    app = s.humans[i].appearance
+    by_id = {h.id: h for h in s.humans}
+    while isinstance(app, SameAsAppearance):
+        app = by_id[app.same_as].appearance
+    if isinstance(app, TextureAppearance):
+        return {"texture": str((base_dir / app.texture).resolve())}
+    assert isinstance(app, ColorAppearance)
+    return {"upper": list(app.upper), "lower": list(app.lower), "skin": list(app.skin)}
+
+
+def _yaw(deg: float) -> float:
+    return math.radians(deg)
+
+
+def _interp_keys(times: np.ndarray, key_times: Sequence[float], values: np.ndarray) -> np.ndarray:
+    """Linear interpolation of key values (k, m) at ``times`` (n,), held outside -> (n, m)."""
+    kt = np.asarray(key_times, dtype=np.float64)
+    return np.column_stack([np.interp(times, kt, values[:, j]) for j in range(values.shape[1])])
+
+
+def _occluders(s: Scenario, times: np.ndarray, base_dir: Path) -> dict[str, list[dict[str, Any]]]:
+    frames = list(range(len(times)))
+    boxes: list[dict[str, Any]] = []
+    for i, f in enumerate(s.room.furniture):
+        boxes.append(
+            {
+                "name": f.name,
+                "size": list(f.size),
+                "position": [*f.position, 0.0],
+                "yaw": _yaw(f.yaw_deg),
+                "material": _material(f.material, base_dir),
+                "pass_index": 0,
+            }
+        )
+        del i
+    moving, robots = [], []
+    for k, o in enumerate(s.occluders):
+        if isinstance(o, StaticBox):
+            boxes.append(
+                {
+                    "name": o.name,
+                    "size": list(o.size),
+                    "position": [*o.position, 0.0],
+                    "yaw": _yaw(o.yaw_deg),
+                    "material": _material(o.material, base_dir),
+                    "pass_index": 0,
+                }
+            )
+        elif isinstance(o, MovingBox):
+            kt = [p.time_s for p in o.path]
+            loc = _interp_keys(times, kt, np.array([p.position for p in o.path]))
+            yaw = _interp_keys(times, kt, np.radians([[p.yaw_deg] for p in o.path]))[:, 0]
+            moving.append(
+                {
+                    "name": o.name,
+                    "size": list(o.size),
+                    "material": _material(o.material, base_dir),
+                    "pass_index": PassIndex.MOVING_BASE + k,
+                    "keys": {"frames": frames, "location": loc.tolist(), "yaw": yaw.tolist()},
+                }
+            )
+        else:
+            assert isinstance(o, RobotArm)
+            kt = [m.time_s for m in o.motion]
+            joints = _interp_keys(times, kt, np.radians([m.joints_deg for m in o.motion]))
+            robots.append(
+                {
+                    "name": o.name,
+                    "position": list(o.position),
+                    "base_size": list(o.base_size),
+                    "links_m": list(o.links_m),
+                    "link_radius_m": o.link_radius_m,
+                    "material": _material(o.material, base_dir),
+                    "pass_index": PassIndex.MOVING_BASE + k,
+                    "keys": {"frames": frames, "joints": joints.tolist()},
+                }
+            )
+    return {"boxes": boxes, "moving_boxes": moving, "robots": robots}
+
+
+def light_weights(s: Scenario) -> np.ndarray:
+    """Nominal power of each light in watts, suns as strength (W/m^2) times the floor area."""
+    area = s.room.size[0] * s.room.size[1]
+    return np.array(
+        [lt.strength * area if isinstance(lt, SunLight) else lt.power_w for lt in s.lights]
+    )
+
+
+def _lights(s: Scenario, times: np.ndarray) -> list[dict[str, Any]]:
+    out = []
+    frames = list(range(len(times)))
+    for i, lt in enumerate(s.lights):
+        rng = np.random.default_rng([s.seed, 1_000 + i])
+        factor = power_factor(lt.schedule, s.duration_s, times, rng)
+        spec: dict[str, Any] = {"name": lt.name, "type": lt.type, "color": list(lt.color)}
+        if isinstance(lt, SunLight):
+            nominal = lt.strength
+            spec.update(direction=list(lt.direction), angle=math.radians(lt.angle_deg))
+        else:
+            nominal = lt.power_w
+            spec["position"] = list(lt.position)
+        if isinstance(lt, PointLight):
+            spec["radius_m"] = lt.radius_m
+        elif isinstance(lt, SpotLight):
+            spec.update(
+                radius_m=lt.radius_m,
+                spot_angle=math.radians(lt.spot_angle_deg),
+                blend=lt.blend,
+                direction=list(np.subtract(lt.look_at, lt.position)),
+            )
+        elif isinstance(lt, AreaLight):
+            direction = (
+                (0.0, 0.0, -1.0) if lt.look_at is None else np.subtract(lt.look_at, lt.position)
+            )
+            spec.update(size=list(lt.size), direction=list(direction))
+        spec["keys"] = {"frames": frames, "energy": (nominal * factor).tolist()}
+        out.append(spec)
+    return out
+
+
+def _humans(s: Scenario, tracks: dict[int, Track], base_dir: Path) -> list[dict[str, Any]]:
+    out = []
+    for i, h in enumerate(s.humans):
+        tr = tracks[h.id]
+        out.append(
+            {
+                "id": h.id,
+                "pass_index": PassIndex.human(i),
+                "body": h.body.model_dump(mode="json"),
+                "appearance": _appearance(s, i, base_dir),
+                "keys": {
+                    "frames": list(range(len(tr.times_s))),
+                    "foot": tr.foot.tolist(),
+                    "yaw": tr.yaw.tolist(),
+                    "phase": tr.phase.tolist(),
+                    "speed": tr.speed.tolist(),
+                    "present": tr.present.astype(int).tolist(),
+                },
+            }
+        )
+    return out
+
+
+def scene_job(
+    loaded: LoadedScenario,
+    render: Render,
+    cameras: Sequence[RenderCamera],
+    tracks: dict[int, Track],
+    times: np.ndarray,
+    *,
+    depth: bool,
+) -> dict[str, Any]:
+    """The part of the job every shard shares: the whole keyed scene."""
+    s = loaded.scenario
+    base_dir = loaded.base_dir
+    job: dict[str, Any] = {
+        "format": JOB_FORMAT,
+        "version": JOB_VERSION,
+        "fps": s.fps,
+        "n_frames": len(times),
+        "render": render.model_dump(mode="json"),
+        "passes": {"depth": depth},
+        "room": {
+            "size": list(s.room.size),
+            "floor": _material(s.room.floor, base_dir),
+            "walls": _material(s.room.walls, base_dir),
+        },
+        "markers": [
+            {
+                "name": m.name,
+                "position": list(m.position),
+                "radius_m": m.radius_m,
+                "color": list(m.color),
+                "strength": m.strength,
+                "pass_index": PassIndex.MARKER_BASE + k,
+            }
+            for k, m in enumerate(s.markers)
+        ],
+        "lights": _lights(s, times),
+        "humans": _humans(s, tracks, base_dir),
+        "cameras": [],
+    }
+    job.update(_occluders(s, times, base_dir))
+    for rc in cameras:
+        b = to_blender(rc.pinhole)
+        job["cameras"].append(
+            {
+                "name": rc.camera.name,
+                "blender": {
+                    "lens_mm": b.lens_mm,
+                    "sensor_width_mm": b.sensor_width_mm,
+                    "sensor_height_mm": b.sensor_height_mm,
+                    "sensor_fit": b.sensor_fit,
+                    "shift_x": b.shift_x,
+                    "shift_y": b.shift_y,
+                    "resolution_x": b.resolution_x,
+                    "resolution_y": b.resolution_y,
+                    "pixel_aspect_x": b.pixel_aspect_x,
+                    "pixel_aspect_y": b.pixel_aspect_y,
+                    "matrix_world": [list(row) for row in b.matrix_world],
+                    "clip_start": b.clip_start,
+                    "clip_end": b.clip_end,
+                },
+            }
+        )
+    return job
+
+
+def shard_job(
+    scene: dict[str, Any], shard: Shard, output_dir: Path, threads: int | None
+) -> dict[str, Any]:
+    """The job of one shard: the shared scene plus what to render and where."""
+    job = dict(scene)
+    job["render"] = {**scene["render"], "threads": threads}
+    job["output_dir"] = str(output_dir)
+    job["shard"] = {
+        "id": shard.id,
+        "cameras": list(shard.cameras),
+        "frames": [shard.start, shard.stop],
+        "plates": [{"name": n, "frame": f} for n, f in shard.plates],
+    }
+    return job

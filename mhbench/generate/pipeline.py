@@ -1,0 +1,436 @@
+"""``mhbench generate``: scenario -> render shards in Blender workers -> dataset folder.
+
+Work happens in ``<out>/.<name>.generating/``: ``dataset/`` (the dataset
+being filled), ``raw/<shard>/`` (worker outputs), ``jobs/``, ``logs/`` and
+``progress.json``. When every shard is done the ground-truth tables, the
+calibration and the manifest are written and ``dataset/`` is renamed to
+``<out>/<name>``. A run that stops leaves the work folder; ``--resume``
+skips the shards whose files still match their checksums, a run without
+it starts clean.
+"""
+
+from __future__ import annotations
+
+import json
+import shutil
+import threading
+import time
+from collections.abc import Callable, Sequence
+from concurrent.futures import ThreadPoolExecutor, as_completed
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import pandas as pd
+
+from mhbench.camera import BlenderCameraParams, Camera, from_blender
+from mhbench.dataset import DatasetWriter, ShardStatus, verify_dataset
+from mhbench.errors import MhbenchError, UserInputError
+from mhbench.generate.cameras import RenderCamera, render_camera
+from mhbench.generate.convert import Converter, load_part_geometry
+from mhbench.generate.ground_truth import (
+    FrameState,
+    events_table,
+    lighting_condition,
+    trajectories_table,
+)
+from mhbench.generate.job import Shard, light_weights, scene_job, shard_job
+from mhbench.generate.passes import Warp
+from mhbench.generate.progress import Progress
+from mhbench.generate.shards import plan_shards
+from mhbench.generate.workers import WorkerCommand, WorkerFailed, run_worker
+from mhbench.scenario import LoadedScenario, Scenario, scenario_to_yaml
+from mhbench.scenario.motion import frame_times, plan_tracks
+
+__all__ = ["PRESETS", "GenerateOptions", "GenerateResult", "generate"]
+
+PRESETS: dict[str, dict[str, Any]] = {
+    "quick": {"resolution_scale": 0.5, "samples": 4, "max_bounces": 0, "denoise": False},
+    "paper": {"resolution_scale": 1.0, "samples": 16, "max_bounces": 2, "denoise": False},
+}
+"""Render presets: ``quick`` (half resolution, direct light; about 0.34 s per 320x240
+image here) and ``paper`` (full resolution, two bounces)."""
+
+
+@dataclass(frozen=True)
+class GenerateOptions:
+    """How to run a generation (none of this changes the dataset's bytes except
+    ``preset``, ``engine`` and ``cameras``, which change the scenario itself)."""
+
+    workers: int = 1
+    frames: tuple[int, int] | None = None
+    cameras: tuple[str, ...] | None = None
+    engine: Literal["cycles", "workbench"] | None = None
+    preset: Literal["quick", "paper"] | None = None
+    resume: bool = False
+    overwrite: bool = False
+    blender: Path | None = None
+
+
+@dataclass(frozen=True)
+class GenerateResult:
+    """Where the dataset is, or how much is left when only some frames were asked for."""
+
+    path: Path
+    complete: bool
+    shards_done: int
+    shards_total: int
+    seconds: float
+
+
+def _apply_options(s: Scenario, opts: GenerateOptions) -> Scenario:
+    render = s.render.model_dump()
+    if opts.preset is not None:
+        render.update(PRESETS[opts.preset])
+    if opts.engine is not None:
+        render["engine"] = opts.engine
+    update: dict[str, Any] = {"render": type(s.render).model_validate(render)}
+    if opts.cameras is not None:
+        names = [c.name or "" for c in s.cameras]
+        unknown = [c for c in opts.cameras if c not in names]
+        if unknown:
+            raise UserInputError(
+                f"--cameras: no camera named {', '.join(unknown)} in {s.name}; it has {', '.join(names)}"
+            )
+        update["cameras"] = [c for c in s.cameras if c.name in opts.cameras]
+    return s.model_copy(update=update)
+
+
+def _plates(s: Scenario, times: np.ndarray) -> list[tuple[str, int]]:
+    """One empty-scene plate per lighting condition, at the first frame that has it."""
+    from mhbench.scenario.lights import power_factor
+
+    weights = light_weights(s)
+    level = np.zeros(len(times))
+    for i, lt in enumerate(s.lights):
+        rng = np.random.default_rng([s.seed, 1_000 + i])
+        level += weights[i] * power_factor(lt.schedule, s.duration_s, times, rng)
+    level /= max(weights.sum(), 1e-12)
+    plates: dict[str, int] = {}
+    for f, value in enumerate(level):
+        plates.setdefault(lighting_condition(float(value), s.outputs.lighting_thresholds), f)
+    return sorted(plates.items(), key=lambda kv: kv[1])
+
+
+def _read_back(raw: Path, rcs: dict[str, RenderCamera]) -> dict[str, Camera]:
+    """Dataset cameras from what Blender holds (K, R, t), with the scenario's distortion."""
+    out = {}
+    for spec in json.loads((raw / "cameras.json").read_text(encoding="utf-8")):
+        rc = rcs[spec["name"]]
+        params = BlenderCameraParams(**{k: v for k, v in spec.items() if k != "name"})
+        pin = from_blender(params, name=spec["name"])
+        K = pin.K.copy()
+        K[0, 2] += rc.camera.cx - rc.pinhole.cx
+        K[1, 2] += rc.camera.cy - rc.pinhole.cy
+        cam = Camera(
+            K=K,
+            dist=rc.camera.dist,
+            R=pin.R,
+            t=pin.t,
+            width=rc.camera.width,
+            height=rc.camera.height,
+            name=spec["name"],
+        )
+        _check_close(cam, rc.camera)
+        out[spec["name"]] = cam
+    return out
+
+
+def _check_close(got: Camera, want: Camera) -> None:
+    """Blender must hold the camera we asked for (float32 rounding aside)."""
+    if not (
+        np.allclose(got.K, want.K, atol=1e-3)
+        and np.allclose(got.R, want.R, atol=1e-5)
+        and np.allclose(got.t, want.t, atol=1e-5)
+    ):
+        raise MhbenchError(
+            f"camera {want.name}: Blender holds a different camera than requested "
+            f"(K {got.K.tolist()} vs {want.K.tolist()}); this is a bug in the Blender conversion"
+        )
+
+
+@dataclass
+class _Run:
+    """State shared by the shard threads of one generation."""
+
+    loaded: LoadedScenario
+    scenario: Scenario
+    work: Path
+    writer: DatasetWriter
+    progress: Progress
+    command: WorkerCommand
+    scene: dict[str, Any]
+    rcs: dict[str, RenderCamera]
+    warps: dict[str, Warp]
+    threads: int
+    advance: Callable[[int], None]
+    converters: dict[str, Converter] = field(default_factory=dict)
+    lock: threading.Lock = field(default_factory=threading.Lock)
+
+    def converter(self, raw: Path) -> Converter:
+        with self.lock:
+            if "main" not in self.converters:
+                cameras = _read_back(raw, self.rcs)
+                parts = load_part_geometry(raw / "parts.npz", self.scenario)
+                self.converters["main"] = Converter(
+                    self.scenario,
+                    cameras,
+                    self.warps,
+                    self.writer,
+                    parts,
+                    camera_order=list(self.rcs),
+                )
+            return self.converters["main"]
+
+    def shard(self, shard: Shard) -> None:
+        """Render, convert and record one shard."""
+        raw = self.work / "raw" / shard.id
+        raw.mkdir(parents=True, exist_ok=True)
+        job_path = self.work / "jobs" / f"{shard.id}.json"
+        job_path.parent.mkdir(exist_ok=True)
+        job_path.write_text(
+            json.dumps(shard_job(self.scene, shard, raw, self.threads)), encoding="utf-8"
+        )
+        log = self.work / "logs" / f"{shard.id}.log"
+        log.parent.mkdir(exist_ok=True)
+        rows: list[dict] = []
+        means: list[dict] = []
+        files: list[str] = []
+
+        def on_progress(frame: str, camera: str) -> None:
+            if frame == "plate" or camera == "skipped":
+                return
+            f = int(frame)
+            exr = raw / camera / f"{f:06d}.exr"
+            conv = self.converter(raw)
+            vis, mean, written = conv.frame(exr, raw / "state" / f"{f:06d}.json", camera, f)
+            rows.extend(vis)
+            means.append(mean)
+            files.extend(written)
+            exr.unlink()
+            self.advance(1)
+
+        run_worker(self.command, job_path, log, shard.id, on_progress)
+        conv = self.converter(raw)
+        for cam in shard.cameras:
+            for f in range(shard.start, shard.stop):
+                if f"frames/{cam}/{f:06d}.png" not in files:  # rendered by an earlier run
+                    exr = raw / cam / f"{f:06d}.exr"
+                    if exr.exists():
+                        on_progress(str(f), cam)
+            for name, _frame in shard.plates:
+                conv.plate(raw / "plates" / cam / f"{name}.exr", cam, name)
+                files.append(f"background/{cam}/{name}.png")
+        _write_rows(self.work / "rows" / f"{shard.id}.json", rows, means)
+        self.progress.mark_done(shard.id, self.writer.staging, files)
+
+
+def _write_rows(path: Path, visibility: list[dict], means: list[dict]) -> None:
+    from mhbench.dataset.atomic import atomic_write_bytes
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    blob = json.dumps({"visibility": visibility, "mean_v": means}, allow_nan=True)
+    atomic_write_bytes(path, blob.encode("utf-8"))
+
+
+def _states(work: Path, n_frames: int) -> list[FrameState]:
+    found: dict[int, FrameState] = {}
+    for p in sorted((work / "raw").glob("*/state/*.json")):
+        f = int(p.stem)
+        if f not in found:
+            found[f] = FrameState.from_json(json.loads(p.read_text(encoding="utf-8")))
+    missing = [f for f in range(n_frames) if f not in found]
+    if missing:
+        raise MhbenchError(f"internal: no scene state for frames {missing[:5]}...")
+    return [found[f] for f in range(n_frames)]
+
+
+def _inside(poly: Sequence[tuple[float, float]], x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Even-odd point-in-polygon for arrays of points."""
+    inside = np.zeros(len(x), dtype=bool)
+    n = len(poly)
+    for i in range(n):
+        (x1, y1), (x2, y2) = poly[i], poly[(i + 1) % n]
+        crosses = (y1 > y) != (y2 > y)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            xc = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
+        inside ^= crosses & (x < xc)
+    return inside
+
+
+def _finalize(run: _Run, shards: list[Shard], n_frames: int, blender_version: str | None) -> Path:
+    s = run.scenario
+    conv = run.converters.get("main") or run.converter(run.work / "raw" / shards[0].id)
+    states = _states(run.work, n_frames)
+    trajectories = trajectories_table(states, s)
+    vis_rows: list[dict] = []
+    mean_rows: list[dict] = []
+    for shard in shards:
+        data = json.loads((run.work / "rows" / f"{shard.id}.json").read_text(encoding="utf-8"))
+        vis_rows += data["visibility"]
+        mean_rows += data["mean_v"]
+    visibility = pd.DataFrame(vis_rows)
+    weights = light_weights(s)
+    nominal = {
+        lt.name: (w, lt.strength if lt.type == "sun" else lt.power_w)
+        for lt, w in zip(s.lights, weights, strict=True)
+    }
+    levels = []
+    for st in states:
+        total = sum(w * st.lights[name] / nom for name, (w, nom) in nominal.items() if nom > 0)
+        levels.append(total / max(weights.sum(), 1e-12))
+    conditions = [lighting_condition(v, s.outputs.lighting_thresholds) for v in levels]
+    lighting = pd.DataFrame(
+        [
+            {**m, "condition": conditions[m["frame"]], "light_level": levels[m["frame"]]}
+            for m in mean_rows
+        ]
+    )
+    inside: dict[int, np.ndarray] = {}
+    poly = s.tracking_area.polygon
+    for h in s.humans:
+        flags = np.zeros(n_frames, dtype=bool)
+        t = trajectories[trajectories["target_id"] == h.id] if len(trajectories) else trajectories
+        if len(t):
+            flags[t["frame"].to_numpy()] = _inside(poly, t["x"].to_numpy(), t["y"].to_numpy())
+        inside[h.id] = flags
+    events = events_table(visibility, conditions, inside, n_frames)
+    w = run.writer
+    w.write_scenario_yaml(scenario_to_yaml(s))
+    w.write_calibration([conv.cameras[name] for name in run.rcs])
+    if s.outputs.trajectories:
+        w.write_table("trajectories", trajectories)
+    w.write_table("visibility", visibility)
+    w.write_table("lighting", lighting)
+    w.write_table("events", events)
+    status = [
+        ShardStatus(
+            id=sh.id, cameras=sh.cameras, start_frame=sh.start, stop_frame=sh.stop, status="done"
+        )
+        for sh in shards
+    ]
+    path = w.finalize(
+        seed=s.seed,
+        fps=s.fps,
+        n_frames=n_frames,
+        blender_version=blender_version,
+        scenario_hash=s.content_hash(),
+        shards=status,
+    )
+    shutil.rmtree(run.work, ignore_errors=True)
+    return path
+
+
+def _blender_version(work: Path) -> str | None:
+    for p in (work / "logs").glob("*.log"):
+        for line in p.read_text(encoding="utf-8", errors="replace").splitlines():
+            if line.startswith("MHBENCH-BLENDER "):
+                return line.split(" ", 1)[1].strip()
+    return None
+
+
+def generate(
+    loaded: LoadedScenario,
+    out_dir: Path,
+    opts: GenerateOptions,
+    progress_bar: Callable[[int], Any] | None = None,
+) -> GenerateResult:
+    """Render one scenario into ``out_dir / <name>``.
+
+    ``progress_bar(total)`` returns a callable that advances it by n images
+    (the CLI passes a rich progress bar); default: no display.
+    """
+    start = time.perf_counter()
+    s = _apply_options(loaded.scenario, opts)
+    final = out_dir / s.name
+    work = out_dir / f".{s.name}.generating"
+    if final.exists() and not opts.overwrite:
+        if opts.resume and verify_dataset(final).ok:
+            return GenerateResult(final, True, 0, 0, 0.0)
+        raise UserInputError(f"{final} already exists; pass --overwrite to replace it")
+    opts_cmd = WorkerCommand(opts.blender)
+    opts_cmd.check()
+    if not opts.resume and work.exists():
+        shutil.rmtree(work)
+    work.mkdir(parents=True, exist_ok=True)
+    progress = Progress.load(work / "progress.json", s.content_hash())
+    if not progress.done and (work / "dataset").exists():
+        shutil.rmtree(work / "dataset")
+    scale = s.render.resolution_scale
+    base = loaded.cameras()
+    if opts.cameras is not None:
+        base = [c for c in base if c.name in opts.cameras]
+    cams = [c.scaled(scale) if scale != 1.0 else c for c in base]
+    rcs = {c.name: render_camera(c) for c in cams}
+    times = frame_times(s)
+    tracks = plan_tracks(s, times)
+    plates = _plates(s, times) if s.outputs.background else []
+    scene = scene_job(
+        LoadedScenario(s, loaded.source, loaded.base_dir, loaded.variant),
+        s.render,
+        list(rcs.values()),
+        tracks,
+        times,
+        depth=s.outputs.depth,
+    )
+    shards = plan_shards(list(rcs), len(times), plates)
+    writer = DatasetWriter(
+        final, overwrite=opts.overwrite, staging=work / "dataset", keep_on_error=True
+    )
+    todo = [sh for sh in shards if not progress.verified(sh.id, writer.staging)]
+    for sh in todo:
+        progress.forget(sh.id)
+    if opts.frames is not None:
+        a, b = opts.frames
+        todo = [sh for sh in todo if sh.start < b and sh.stop > a]
+    total = sum((sh.stop - sh.start) * len(sh.cameras) for sh in todo)
+    advance = progress_bar(total) if progress_bar else (lambda n: None)
+    workers = max(1, opts.workers)
+    threads = max(1, (_cpu_count() // workers)) if workers > 1 else None
+    run = _Run(
+        loaded,
+        s,
+        work,
+        writer,
+        progress,
+        opts_cmd,
+        scene,
+        rcs,
+        {name: Warp.for_camera(rc) for name, rc in rcs.items()},
+        threads or 0,
+        advance,
+    )
+    failures: list[WorkerFailed] = []
+    with ThreadPoolExecutor(max_workers=workers) as pool:
+        futures = {pool.submit(run.shard, sh): sh for sh in todo}
+        for fut in as_completed(futures):
+            try:
+                fut.result()
+            except WorkerFailed as exc:
+                failures.append(exc)
+    if failures:
+        listed = "\n".join(
+            f"  shard {f.shard}: exit status {f.returncode}, log {f.log}" for f in failures
+        )
+        raise MhbenchError(
+            f"{len(failures)} of {len(todo)} shards failed; the others are kept:\n{listed}\n"
+            f"Fix the cause and run the same command with --resume to finish."
+        )
+    done = (
+        sum(progress.verified(sh.id, writer.staging) for sh in shards)
+        if opts.frames
+        else len(shards)
+    )
+    if done < len(shards):
+        return GenerateResult(work, False, done, len(shards), time.perf_counter() - start)
+    path = _finalize(run, shards, len(times), _blender_version(work))
+    return GenerateResult(path, True, len(shards), len(shards), time.perf_counter() - start)
+
+
+def _cpu_count() -> int:
+    import os
+
+    return (
+        len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    )

@@ -1,0 +1,108 @@
+"""Launch Blender workers: the ``bpy`` wheel in this Python, or a user's Blender executable."""
+
+from __future__ import annotations
+
+import importlib.util
+import subprocess
+import sys
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+
+from mhbench.errors import MhbenchError, UserInputError
+
+__all__ = ["WorkerCommand", "WorkerFailed", "run_worker"]
+
+PROGRESS_PREFIX = "MHBENCH-PROGRESS "
+
+
+class WorkerFailed(MhbenchError):
+    """A worker exited with an error; ``log`` holds its Blender output."""
+
+    def __init__(self, shard: str, returncode: int, log: Path) -> None:
+        self.shard, self.returncode, self.log = shard, returncode, log
+        super().__init__(
+            f"shard {shard}: the Blender worker exited with status {returncode}; see {log}"
+        )
+
+
+@dataclass(frozen=True)
+class WorkerCommand:
+    """How to start a worker: under this Python's ``bpy``, or ``blender`` at a path."""
+
+    blender: Path | None = None
+
+    def check(self) -> None:
+        """Fail early, with one clear message, when no Blender is available."""
+        if self.blender is not None:
+            if not self.blender.is_file():
+                raise UserInputError(f"--blender {self.blender}: no such file")
+            return
+        if importlib.util.find_spec("bpy") is None:
+            raise UserInputError(
+                "rendering needs Blender: bpy is not installed in this Python. Install it with "
+                "`pip install bpy==5.3.0` (it needs Python 3.13), or pass --blender "
+                "/path/to/blender to use a Blender executable (for example a GPU build)."
+            )
+
+    def argv(self, job: Path) -> list[str]:
+        """The command line that renders ``job``."""
+        if self.blender is None:
+            return [sys.executable, "-m", "mhbench.blender_scenes.worker", str(job)]
+        worker = Path(__file__).resolve().parent.parent.parent / "blender_scenes" / "worker.py"
+        if not worker.is_file():  # installed wheel: mhbench/blender_scenes/worker.py
+            import mhbench.blender_scenes
+
+            worker = Path(mhbench.blender_scenes.__file__).with_name("worker.py")
+        return [
+            str(self.blender),
+            "--background",
+            "--factory-startup",
+            "--python-exit-code",
+            "3",
+            "--python",
+            str(worker),
+            "--",
+            str(job),
+        ]
+
+
+def _lines(proc: subprocess.Popen[str], log: Path) -> Iterator[str]:
+    assert proc.stdout is not None
+    with log.open("w", encoding="utf-8") as f:
+        for line in proc.stdout:
+            f.write(line)
+            f.flush()
+            yield line
+
+
+def run_worker(
+    command: WorkerCommand,
+    job: Path,
+    log: Path,
+    shard: str,
+    on_progress: Callable[[str, str], None],
+) -> None:
+    """Run one worker to completion; ``on_progress(frame, camera)`` for every image it reports.
+
+    Raises `WorkerFailed` (with the log path) when the worker exits non-zero.
+    """
+    proc = subprocess.Popen(
+        command.argv(job),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        stdin=subprocess.DEVNULL,
+        text=True,
+        bufsize=1,
+    )
+    try:
+        for line in _lines(proc, log):
+            if line.startswith(PROGRESS_PREFIX):
+                frame, camera = line[len(PROGRESS_PREFIX) :].split()
+                on_progress(frame, camera)
+    finally:
+        if proc.poll() is None and sys.exc_info()[0] is not None:
+            proc.kill()
+        proc.wait()
+    if proc.returncode != 0:
+        raise WorkerFailed(shard, proc.returncode, log)
