@@ -128,6 +128,71 @@ def scenarios_show(
     typer.echo(scenario_to_yaml(load_scenario(path).scenario), nl=False)
 
 
+def _frames(value: str | None) -> tuple[int, int] | None:
+    if value is None:
+        return None
+    try:
+        a, b = (int(x) for x in value.split(":"))
+    except ValueError:
+        raise MhbenchError(
+            f"--frames {value!r}: expected A:B with integers A < B, e.g. 0:60"
+        ) from None
+    if not 0 <= a < b:
+        raise MhbenchError(f"--frames {value!r}: expected 0 <= A < B")
+    return a, b
+
+
+@app.command()
+def generate(
+    scenario: Annotated[str, typer.Argument(help="Scenario file or built-in scenario name.")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Folder for the dataset(s).")],
+    workers: Annotated[int, typer.Option(help="Blender worker processes.", min=1)] = 1,
+    frames: Annotated[
+        str | None,
+        typer.Option(help="Render only the shards that cover frames A:B (then --resume)."),
+    ] = None,
+    cameras: Annotated[
+        list[str] | None, typer.Option("--cameras", help="Only these cameras (repeat the option).")
+    ] = None,
+    engine: Annotated[str | None, typer.Option(help="cycles or workbench (fast preview).")] = None,
+    preset: Annotated[
+        str | None, typer.Option(help="quick (320x240-class, direct light) or paper.")
+    ] = None,
+    resume: Annotated[
+        bool, typer.Option(help="Keep the shards an interrupted run finished.")
+    ] = False,
+    overwrite: Annotated[bool, typer.Option(help="Replace an existing dataset.")] = False,
+    blender: Annotated[
+        Path | None, typer.Option(help="A Blender executable to use instead of the bpy module.")
+    ] = None,
+) -> None:
+    """Render a scenario (every variant of a sweep) into dataset folders with ground truth."""
+    from mhbench.generate import GenerateOptions, generate_all
+
+    if engine not in (None, "cycles", "workbench"):
+        raise MhbenchError(f"--engine {engine!r}: expected cycles or workbench")
+    if preset not in (None, "quick", "paper"):
+        raise MhbenchError(f"--preset {preset!r}: expected quick or paper")
+    opts = GenerateOptions(
+        workers=workers,
+        frames=_frames(frames),
+        cameras=tuple(cameras) if cameras else None,
+        engine=engine,  # type: ignore[arg-type]
+        preset=preset,  # type: ignore[arg-type]
+        resume=resume,
+        overwrite=overwrite,
+        blender=blender,
+    )
+    for result in generate_all(scenario, output, opts):
+        if result.complete:
+            typer.echo(f"wrote {result.path} ({result.seconds:.0f} s)")
+        else:
+            typer.echo(
+                f"rendered {result.shards_done} of {result.shards_total} shards into {result.path}; "
+                "run the same command with --resume (and without --frames) to finish"
+            )
+
+
 @app.command()
 def verify(
     dataset: Annotated[Path, typer.Argument(help="Dataset folder.")],

@@ -343,21 +343,7 @@ def test_enter_and_exit_set_presence_and_hold_poses() -> None:
 # ------------------------------------------------------------------------ problems
 
 
-@pytest.mark.parametrize(
-    "name",
-    [
-        pytest.param(
-            n,
-            marks=pytest.mark.xfail(
-                strict=True,
-                reason="humans 1 & 2 (t = 4.1 s) and 3 & 5 (t = 5.0 s) collide in the file",
-            ),
-        )
-        if n == "paper-five-targets"
-        else n
-        for n in builtin_names()
-    ],
-)
+@pytest.mark.parametrize("name", builtin_names())
 def test_builtin_scenarios_have_no_motion_problems(name: str) -> None:
     assert track_problems(builtin(name)) == []
 

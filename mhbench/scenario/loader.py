@@ -244,7 +244,12 @@ def _validate(
         scenario = Scenario.model_validate(data)
     except ValidationError as exc:
         return None, from_validation_error(exc, data, Scenario)
-    return scenario, [*check_scenario(scenario), *check_files(scenario, base_dir)]
+    problems = [*check_scenario(scenario), *check_files(scenario, base_dir)]
+    if not problems:  # the motion plan needs consistent references and times
+        from mhbench.scenario.motion import track_problems
+
+        problems = track_problems(scenario)
+    return scenario, problems
 
 
 def _sweep_problems(data: dict[str, Any], source: YamlSource) -> tuple[Sweep | None, list[str]]:

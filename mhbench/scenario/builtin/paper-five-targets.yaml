@@ -10,7 +10,7 @@ humans:
     appearance: {upper: "#b3261e", lower: "#1c2541"}
     motion:
       type: path
-      enter_at_s: 1.0
+      enter_at_s: 2.2
       waypoints:
         - {position: [-2.6, -0.4]}
         - {position: [-1.2, -0.4]}
@@ -22,19 +22,19 @@ humans:
     appearance: {upper: "#1f6fb2", lower: "#2b2b2b"}
     motion:
       type: path
-      enter_at_s: 1.5
+      enter_at_s: 1.0
       waypoints:
-        - {position: [2.6, 0.3]}
-        - {position: [1.2, 0.3]}
-        - {position: [-1.2, -0.5]}
-        - {position: [-0.6, 1.4]}
-        - {position: [1.0, 1.2]}
+        - {position: [2.6, 1.0]}
+        - {position: [1.2, 1.0]}
+        - {position: [-1.0, 0.3]}
+        - {position: [0.4, 1.7]}
+        - {position: [1.5, 1.5]}
       speed_mps: 1.0
   - id: 3
     appearance: {upper: "#e0c341", lower: "#4a3b2a"}
     motion:
       type: path
-      enter_at_s: 2.0
+      enter_at_s: 2.6
       waypoints:
         - {position: [0.2, -2.6]}
         - {position: [0.2, -1.0]}
@@ -49,7 +49,7 @@ humans:
       type: follow
       target: 3
       distance_m: 0.9
-      enter_at_s: 3.0
+      enter_at_s: 4.0
   - id: 5
     body: {height_m: 1.62, width_m: 0.45}
     appearance: {upper: "#3f8f3a", lower: "#1e1e1e"}
@@ -59,8 +59,7 @@ humans:
       loop: true
       waypoints:
         - {position: [-0.6, 2.6]}
-        - {position: [-0.6, 0.8]}
-        - {position: [0.8, -0.6]}
-        - {position: [-0.8, -0.8], pause_s: 1.0}
-        - {position: [-0.6, 0.8]}
+        - {position: [-0.6, 1.3]}
+        - {position: [-1.5, 0.5], pause_s: 1.0}
+        - {position: [-1.5, 1.5]}
       speed_mps: 0.8
