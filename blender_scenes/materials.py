@@ -75,7 +75,8 @@ def material(name: str, spec: dict[str, Any]) -> bpy.types.Material:
 
 
 def emissive_material(name: str, color: list[float], strength: float) -> bpy.types.Material:
-    """A pure emitter (calibration markers): its pixels do not depend on the lights."""
+    """A pure emitter (calibration markers): its pixels do not depend on the lights,
+    and it lights nothing else."""
     mat = bpy.data.materials.new(name)
     _nodes(mat)
     nodes, links = mat.node_tree.nodes, mat.node_tree.links
@@ -85,4 +86,10 @@ def emissive_material(name: str, color: list[float], strength: float) -> bpy.typ
     emit.inputs["Color"].default_value = _rgba(color)
     emit.inputs["Strength"].default_value = strength
     links.new(emit.outputs["Emission"], out.inputs["Surface"])
+    # Not sampled as a light: markers glow but light nothing, and Cycles' light
+    # tree over emissive triangles (built in parallel) would make renders differ
+    # from run to run.
+    settings = getattr(mat, "cycles", None)
+    if settings is not None and hasattr(settings, "emission_sampling"):
+        settings.emission_sampling = "NONE"
     return mat

@@ -16,7 +16,9 @@ part geometry), and per frame ``state/<frame>.json`` and
 file is written under a temporary name and renamed when complete; a frame
 already rendered (all its files present) is skipped, so a killed worker
 resumes where it stopped. Progress lines ``MHBENCH-PROGRESS <frame> <camera>``
-go to stdout for the host's progress bar.
+go to stdout for the host's progress bar, and ``MHBENCH-TIME`` lines (scene
+build, per-frame state capture with resident memory, per-image render
+seconds) for ``benchmarks/generate.py``.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from __future__ import annotations
 import importlib
 import json
 import sys
+import time
 from pathlib import Path
 
 
@@ -56,20 +59,16 @@ def run(job: dict, package: str) -> None:
 
     render = importlib.import_module(f"{package}.render")
     build_scene = importlib.import_module(f"{package}.scene").build_scene
-    capture_state, configure, render_camera = (
-        render.capture_state,
-        render.configure,
-        render.render_camera,
-    )
-    write_json = render.write_json
 
     bpy.ops.wm.read_factory_settings(use_empty=True)
     print(f"MHBENCH-BLENDER {bpy.app.version_string}", flush=True)
     out = Path(job["output_dir"])
     (out / "state").mkdir(parents=True, exist_ok=True)
+    t0 = time.perf_counter()
     built = build_scene(job)
-    configure(job)
-    write_json(render.read_back_cameras(built, job), out / "cameras.json")
+    render.configure(job)
+    print(f"MHBENCH-TIME build {time.perf_counter() - t0:.6f}", flush=True)
+    render.write_json(render.read_back_cameras(built, job), out / "cameras.json")
     if not (out / "parts.npz").exists():
         tmp = out / ".parts.partial.npz"
         render.write_part_geometry(built, tmp)
@@ -85,13 +84,20 @@ def run(job: dict, package: str) -> None:
         if state_path.exists() and all(p.exists() for p in images):
             print(f"MHBENCH-PROGRESS {frame} skipped", flush=True)
             continue
+        t0 = time.perf_counter()
         scene.frame_set(frame)
-        write_json(
-            capture_state(built), state_path
-        )  # before the images: the host reads it with them
+        # The state goes first: the host reads it together with each image.
+        render.write_json(render.capture_state(built), state_path)
+        print(
+            f"MHBENCH-TIME state {frame} {time.perf_counter() - t0:.6f} {_rss_mb():.1f}", flush=True
+        )
         for cam, path in zip(cameras, images, strict=True):
             if not path.exists():
-                render_camera(job, built, cam, path)
+                t0 = time.perf_counter()
+                render.render_camera(job, built, cam, path)
+                print(
+                    f"MHBENCH-TIME render {frame} {cam} {time.perf_counter() - t0:.6f}", flush=True
+                )
             print(f"MHBENCH-PROGRESS {frame} {cam}", flush=True)
     plates = job["shard"].get("plates", [])
     if plates:  # empty-scene plates: humans' visibility keys removed, humans hidden
@@ -105,9 +111,20 @@ def run(job: dict, package: str) -> None:
             path = out / "plates" / cam / f"{plate['name']}.exr"
             path.parent.mkdir(parents=True, exist_ok=True)
             if not path.exists():
-                render_camera(job, built, cam, path)
+                render.render_camera(job, built, cam, path)
             print(f"MHBENCH-PROGRESS plate {cam}", flush=True)
     (out / "DONE").write_text("ok\n", encoding="utf-8")
+
+
+def _rss_mb() -> float:
+    """Resident memory of this process, MiB (Linux; 0 elsewhere)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmRSS:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
+    return 0.0
 
 
 def main(argv: list[str] | None = None) -> None:

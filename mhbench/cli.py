@@ -184,6 +184,10 @@ def generate(
         blender=blender,
     )
     for result in generate_all(scenario, output, opts):
+        if result.shards_kept:
+            typer.echo(
+                f"kept {result.shards_kept} of {result.shards_total} shards from the interrupted run"
+            )
         if result.complete:
             typer.echo(f"wrote {result.path} ({result.seconds:.0f} s)")
         else:

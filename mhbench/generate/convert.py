@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import threading
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -54,6 +56,17 @@ class Converter:
     writer: DatasetWriter
     parts: dict[int, list[np.ndarray]]
     camera_order: list[str] = field(default_factory=list)
+    timings: dict[str, float] = field(
+        default_factory=lambda: {"read_exr_s": 0.0, "write_image_s": 0.0, "ground_truth_s": 0.0}
+    )
+    """Host seconds spent per step, summed over images (for the benchmark)."""
+    _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
+
+    def _add(self, key: str, t0: float) -> float:
+        now = time.perf_counter()
+        with self._lock:
+            self.timings[key] += now - t0
+        return now
 
     def _image(self, raw_rgb: np.ndarray, camera: str, frame: int) -> np.ndarray:
         sigma = self.scenario.render.sensor_noise.sigma
@@ -72,18 +85,22 @@ class Converter:
         Returns its visibility rows, ``{frame, camera, mean_v}`` and the
         dataset-relative paths written.
         """
+        t0 = time.perf_counter()
         raw = read_exr(exr)
+        t0 = self._add("read_exr_s", t0)
         outputs = self.scenario.outputs
         image = self._image(raw.rgb, camera, frame)
         self.writer.write_frame(camera, frame, image)
         written = [f"frames/{camera}/{frame:06d}.png"]
+        t0 = self._add("write_image_s", t0)
         mean_v = float(image.max(axis=2).mean())
         labels = self.warps[camera].labels(raw.index)
         state = FrameState.from_json(json.loads(state_path.read_text(encoding="utf-8")))
         cam = self.cameras[camera]
-        rows = [
+        rows = [  # a row per camera for every target in the scene at this frame
             visibility_row(frame, cam, h, PassIndex.human(i), labels, self.parts[h.target_id])
             for i, h in enumerate(state.humans)
+            if h.present
         ]
         if outputs.instance_masks:
             ids = np.zeros(labels.shape, dtype=np.int64)
@@ -97,6 +114,7 @@ class Converter:
             rel = f"depth/{camera}/{frame:06d}.exr"
             self.writer.write_extra(rel, _depth_exr(depth))
             written.append(f"extras/{rel}")
+        self._add("ground_truth_s", t0)
         return rows, {"frame": frame, "camera": camera, "mean_v": mean_v}, written
 
     def plate(self, exr: Path, camera: str, name: str) -> None:

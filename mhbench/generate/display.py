@@ -25,7 +25,7 @@ def progress_display(name: str) -> Iterator[Callable[[int], Callable[[int], None
         def __init__(self) -> None:
             super().__init__("")
 
-        def render(self, task):  # noqa: ANN001, ANN202 - rich's column API
+        def render(self, task):  # rich column API
             from rich.text import Text
 
             speed = task.finished_speed or task.speed

@@ -77,6 +77,11 @@ class GenerateResult:
     shards_done: int
     shards_total: int
     seconds: float
+    shards_kept: int = 0
+    """Shards an interrupted run had finished whose files still matched (``--resume``)."""
+    host_timings: dict[str, float] = field(default_factory=dict)
+    """Seconds summed over images: host ``read_exr_s``, ``write_image_s``, ``ground_truth_s``;
+    worker ``build_s``, ``state_s``, ``render_s``; and ``images`` rendered."""
 
 
 def _apply_options(s: Scenario, opts: GenerateOptions) -> Scenario:
@@ -322,6 +327,26 @@ def _finalize(run: _Run, shards: list[Shard], n_frames: int, blender_version: st
     return path
 
 
+def worker_timings(logs: Path) -> dict[str, float]:
+    """Worker seconds summed over its ``MHBENCH-TIME`` lines: ``build_s``, ``state_s``,
+    ``render_s``, and ``images`` rendered, read from the shard logs in ``logs``."""
+    out = {"build_s": 0.0, "state_s": 0.0, "render_s": 0.0, "images": 0.0}
+    for p in sorted(logs.glob("*.log")):
+        for line in p.read_text(encoding="utf-8", errors="replace").splitlines():
+            if not line.startswith("MHBENCH-TIME "):
+                continue
+            fields = line.split()
+            kind = fields[1]
+            if kind == "build":
+                out["build_s"] += float(fields[2])
+            elif kind == "state":
+                out["state_s"] += float(fields[3])
+            elif kind == "render":
+                out["render_s"] += float(fields[4])
+                out["images"] += 1
+    return out
+
+
 def _blender_version(work: Path) -> str | None:
     for p in (work / "logs").glob("*.log"):
         for line in p.read_text(encoding="utf-8", errors="replace").splitlines():
@@ -379,6 +404,7 @@ def generate(
         final, overwrite=opts.overwrite, staging=work / "dataset", keep_on_error=True
     )
     todo = [sh for sh in shards if not progress.verified(sh.id, writer.staging)]
+    kept = len(shards) - len(todo)
     for sh in todo:
         progress.forget(sh.id)
     if opts.frames is not None:
@@ -423,9 +449,13 @@ def generate(
         else len(shards)
     )
     if done < len(shards):
-        return GenerateResult(work, False, done, len(shards), time.perf_counter() - start)
+        return GenerateResult(work, False, done, len(shards), time.perf_counter() - start, kept)
+    timings = dict(run.converters["main"].timings) if run.converters else {}
+    timings.update(worker_timings(work / "logs"))
     path = _finalize(run, shards, len(times), _blender_version(work))
-    return GenerateResult(path, True, len(shards), len(shards), time.perf_counter() - start)
+    return GenerateResult(
+        path, True, len(shards), len(shards), time.perf_counter() - start, kept, timings
+    )
 
 
 def _cpu_count() -> int:

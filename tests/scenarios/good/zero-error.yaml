@@ -1,6 +1,8 @@
 # A tiny scene for the zero-error checks: box bodies (their model is exactly
 # a box), emissive markers at known points, three cameras (one with lens
-# distortion), instance masks written.
+# distortion), instance masks written. No lights and black surfaces, so the
+# markers are the only thing the colour images show (the instance pass does
+# not depend on light).
 name: zero-error
 extends: smoke
 duration_s: 0.6
@@ -21,7 +23,7 @@ cameras:
 humans:
   - id: 1
     body: {type: box}
-    appearance: {upper: "#b22222", lower: "#1f2f5f"}
+    appearance: {upper: "#d8c050", lower: "#1f2f5f"}
     motion:
       type: path
       waypoints: [{position: [-1.0, -0.5]}, {position: [0.2, 0.5]}]
@@ -34,7 +36,12 @@ humans:
       waypoints: [{position: [1.0, -0.6]}, {position: [-0.2, 0.4]}]
       speed_mps: 1.2
 markers:
-  - {position: [0.8, 0.9, 1.2], radius_m: 0.06, color: "#ff0000", strength: 20}
-  - {position: [-1.0, 1.1, 0.4], radius_m: 0.06, color: "#ff0000", strength: 20}
-  - {position: [1.3, -1.5, 1.9], radius_m: 0.06, color: "#ff0000", strength: 20}
-outputs: {instance_masks: true}
+  - {position: [0.8, 0.9, 1.2], radius_m: 0.1, color: "#ff0000", strength: 0.8}
+  - {position: [-1.0, 1.1, 0.4], radius_m: 0.1, color: "#ff0000", strength: 0.8}
+  - {position: [1.3, -1.5, 1.9], radius_m: 0.1, color: "#ff0000", strength: 0.8}
+room:
+  floor: {type: color, color: "#000000"}
+  walls: {type: color, color: "#000000"}
+lights: []
+render: {samples: 16}
+outputs: {instance_masks: true, background: false}

@@ -1,0 +1,185 @@
+"""End to end: render tiny scenes with Blender for real and check the ground truth is exact."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pytest
+
+from mhbench.dataset import Dataset, verify_dataset
+from mhbench.generate import GenerateOptions, generate
+from mhbench.scenario import builtin_path, load_scenario
+
+pytestmark = pytest.mark.e2e
+pytest.importorskip("bpy")
+
+ZERO_ERROR = Path(__file__).parent / "scenarios" / "good" / "zero-error.yaml"
+
+
+def _files(root: Path) -> dict[str, bytes]:
+    return {
+        p.relative_to(root).as_posix(): p.read_bytes()
+        for p in sorted(root.rglob("*"))
+        if p.is_file()
+    }
+
+
+@pytest.fixture(scope="module")
+def zero_error(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("zero-error")
+    result = generate(load_scenario(ZERO_ERROR), out, GenerateOptions(workers=1))
+    assert result.complete
+    return result.path
+
+
+def test_generated_dataset_verifies(zero_error: Path) -> None:
+    report = verify_dataset(zero_error)
+    assert report.ok, str(report)
+    ds = Dataset.open(zero_error)
+    assert ds.n_frames == 9 and [c.name for c in ds.cameras] == ["cam0", "cam1", "cam2"]
+    assert len(ds.trajectories()) == 2 * 9
+
+
+def _box_outline(row) -> np.ndarray:
+    """Points along the 12 edges of a target's box (dense, so distortion bends them right)."""
+    c, s = np.cos(row.yaw), np.sin(row.yaw)
+    dx, dy = row.depth / 2, row.width / 2
+    corners = []
+    for ex, ey in ((dx, dy), (dx, -dy), (-dx, -dy), (-dx, dy)):
+        x = row.foot_x + c * ex - s * ey
+        y = row.foot_y + s * ex + c * ey
+        corners += [(x, y, 0.0), (x, y, row.height)]
+    corners = np.array(corners)
+    t = np.linspace(0, 1, 40)[:, None]
+    return np.concatenate([a + t * (b - a) for a in corners for b in corners])
+
+
+def test_instance_masks_match_the_projected_box_model(zero_error: Path) -> None:
+    ds = Dataset.open(zero_error)
+    traj = ds.trajectories().set_index(["frame", "target_id"])
+    vis = ds.visibility()
+    full = vis[(vis.visible_fraction > 0.999) & (vis.in_frame_fraction == 1.0)]
+    assert len(full) >= 20
+    worst = 0.0
+    for row in full.itertuples():
+        cam = ds.camera(row.camera)
+        mask = cv2.imread(
+            str(zero_error / f"extras/instances/{row.camera}/{row.frame:06d}.png"),
+            cv2.IMREAD_UNCHANGED,
+        )
+        ys, xs = np.nonzero(mask == row.target_id + 1)
+        t = traj.loc[(row.frame, row.target_id)]
+        uv = cam.project(_box_outline(t))
+        model = (uv[:, 0].min(), uv[:, 1].min(), uv[:, 0].max(), uv[:, 1].max())
+        # The mask's pixels are squares: its bbox spans their outer edges.
+        got = (xs.min() - 0.5, ys.min() - 0.5, xs.max() + 0.5, ys.max() + 0.5)
+        worst = max(worst, *(abs(a - b) for a, b in zip(got, model, strict=True)))
+        # The projected centre of the box lies inside the target's mask.
+        u, v = cam.project(np.array([t.x, t.y, t.z]))
+        assert mask[round(v), round(u)] == row.target_id + 1
+    assert worst <= 1.0, f"mask bbox differs from the projected box by {worst:.2f} px"
+
+
+def test_markers_render_where_calibration_projects_them(zero_error: Path) -> None:
+    ds = Dataset.open(zero_error)
+    markers = load_scenario(ZERO_ERROR).scenario.markers
+    errors = []
+    r = 6  # window half-size, pixels (markers are 1-3 px in radius here)
+    for cam in ds.cameras:
+        image = ds.read_frame(cam.name, 0).astype(np.float64)
+        humans = cv2.imread(
+            str(zero_error / f"extras/instances/{cam.name}/000000.png"), cv2.IMREAD_UNCHANGED
+        )
+        # Linear red: proportional to how much of a pixel the marker covers.
+        red = image[..., 2] / 255.0
+        redness = np.where(red <= 0.04045, red / 12.92, ((red + 0.055) / 1.055) ** 2.4)
+        for m in markers:
+            u, v = cam.project(np.array(m.position))
+            cu, cv_ = round(u), round(v)
+            if not (r <= cu < cam.width - r and r <= cv_ < cam.height - r):
+                continue
+            if humans[cv_ - r : cv_ + r + 1, cu - r : cu + r + 1].any():
+                continue  # behind or next to a human in this view
+            win = redness[cv_ - r : cv_ + r + 1, cu - r : cu + r + 1]
+            w = np.clip(win - np.median(win), 0, None)
+            assert w.sum() > 2, f"{cam.name}: no marker at ({u:.1f}, {v:.1f})"
+            ys, xs = np.mgrid[cv_ - r : cv_ + r + 1, cu - r : cu + r + 1]
+            cx, cy = (w * xs).sum() / w.sum(), (w * ys).sum() / w.sum()
+            errors.append(float(np.hypot(cx - u, cy - v)))
+    assert len(errors) >= 5
+    assert max(errors) <= 0.5, errors
+
+
+def test_same_result_with_more_workers(zero_error: Path, tmp_path: Path) -> None:
+    result = generate(load_scenario(ZERO_ERROR), tmp_path, GenerateOptions(workers=2))
+    assert _files(result.path) == _files(zero_error)
+
+
+def test_resume_after_sigkill_gives_the_same_bytes(zero_error: Path, tmp_path: Path) -> None:
+    cmd = [sys.executable, "-m", "mhbench.cli", "generate", str(ZERO_ERROR), "-o", str(tmp_path)]
+    proc = subprocess.Popen(
+        cmd, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT
+    )
+    progress = tmp_path / ".zero-error.generating" / "progress.json"
+    deadline = time.monotonic() + 120
+    while not progress.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert proc.poll() is None, "the run finished before it could be interrupted"
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert not (tmp_path / "zero-error").exists()
+    out = subprocess.run([*cmd, "--resume"], capture_output=True, text=True, check=True)
+    assert "kept 1 of 3 shards" in out.stdout or "kept 2 of 3 shards" in out.stdout, out.stdout
+    assert _files(tmp_path / "zero-error") == _files(zero_error)
+    assert not (tmp_path / ".zero-error.generating").exists()
+
+
+def test_full_silhouette_agrees_with_a_solo_render(tmp_path: Path) -> None:
+    smoke = load_scenario(builtin_path("smoke"))
+    both = Dataset.open(generate(smoke, tmp_path / "both", GenerateOptions()).path).visibility()
+    for keep in smoke.scenario.humans:
+        solo_scenario = smoke.scenario.model_copy(
+            update={"humans": [keep], "name": f"solo-{keep.id}"}
+        )
+        solo_loaded = type(smoke)(solo_scenario, smoke.source, smoke.base_dir)
+        solo = Dataset.open(
+            generate(solo_loaded, tmp_path / "solo", GenerateOptions()).path
+        ).visibility()
+        merged = both[both.target_id == keep.id].merge(
+            solo, on=["frame", "camera", "target_id"], suffixes=("", "_solo")
+        )
+        assert len(merged) == 2 * 15
+        rel = np.abs(merged.visible_px_solo - merged.full_px) / merged.full_px
+        assert rel.max() <= 0.02, rel.describe()
+
+
+def test_light_changes_show_in_mean_v_and_labels(tmp_path: Path) -> None:
+    scenario = tmp_path / "light.yaml"
+    scenario.write_text(
+        "extends: paper-light-change\nname: light\n"
+        "cameras:\n  - name: cam0\n    resolution: [80, 60]\n"
+        "    intrinsics: {type: pinhole, fx: 52.6, fy: 52.4, cx: 40.1, cy: 29.8}\n"
+        "    extrinsics: {type: look_at, position: [-2.8, -2.8, 2.6], look_at: [0.0, 0.0, 0.9]}\n"
+        "render: {samples: 2}\noutputs: {background: false}\n",
+        encoding="utf-8",
+    )
+    ds = Dataset.open(generate(load_scenario(scenario), tmp_path, GenerateOptions(workers=2)).path)
+    light = ds.lighting().set_index("frame")
+    cond = light["condition"]
+    # Switch-off 5-7 s and over-exposure 11-13 s at 15 fps.
+    expected = np.array(["good"] * 300, dtype=object)
+    expected[75:105] = "insufficient"
+    expected[165:195] = "saturated"
+    assert (cond.to_numpy() == expected).all()
+    v = light["mean_v"]
+    assert v[75] < 0.5 * v[74] and v[105] > 2 * v[104]
+    assert v[165] > 1.2 * v[164] and v[195] < v[194] / 1.2
+    changes = ds.events().query("kind == 'light_change'")["start_frame"].tolist()
+    assert changes == [75, 105, 165, 195]
