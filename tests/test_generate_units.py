@@ -37,7 +37,7 @@ def test_fill_counts_pixel_centres_inside() -> None:
     fill_convex(again, rect[::-1])  # either orientation
     assert (again == mask).all()
     shifted = np.zeros((12, 14), dtype=bool)
-    fill_convex(shifted, rect + [5, 3], origin=(5, 3))  # mask[0, 0] is pixel (5, 3)
+    fill_convex(shifted, rect + np.array([5.0, 3.0]), origin=(5, 3))  # mask[0, 0] is pixel (5, 3)
     assert (shifted == mask).all()
 
 
