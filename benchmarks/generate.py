@@ -29,6 +29,7 @@ import datetime as dt
 import json
 import os
 import platform
+import resource
 import statistics
 import subprocess
 import sys
@@ -98,6 +99,60 @@ BARE_LOOP = textwrap.dedent(
 
 
 # --------------------------------------------------------------------------- helpers
+
+
+def _busy_s() -> float:
+    """CPU seconds all processes of this machine have used (Linux /proc/stat; 0 elsewhere)."""
+    try:
+        f = Path("/proc/stat").read_text().split("\n", 1)[0].split()
+    except OSError:
+        return 0.0
+    user, nice, system, _idle, _iowait, irq, softirq = (int(x) for x in f[1:8])
+    return (user + nice + system + irq + softirq) / os.sysconf("SC_CLK_TCK")
+
+
+def _own_s() -> float:
+    """CPU seconds of this process and its finished children."""
+    total = 0.0
+    for who in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN):
+        r = resource.getrusage(who)
+        total += r.ru_utime + r.ru_stime
+    return total
+
+
+class Others:
+    """Cores that other processes kept busy, on average, while a measurement ran.
+
+    On a shared two-core machine these figures move with whatever else runs;
+    every measurement prints this so a reader can tell a clean figure from a
+    disturbed one.
+    """
+
+    def __enter__(self) -> Others:
+        self.t0, self.busy0, self.own0 = time.perf_counter(), _busy_s(), _own_s()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        wall = max(time.perf_counter() - self.t0, 1e-9)
+        other = (_busy_s() - self.busy0) - (_own_s() - self.own0)
+        self.cores = max(0.0, other) / wall
+
+
+WAIT_QUIET_S = 0.0
+"""``--wait-quiet``: how long each measurement may wait for the machine to go quiet."""
+
+
+def wait_quiet(limit_s: float, below: float = 0.25) -> float:
+    """Wait (up to ``limit_s``) until other processes use under ``below`` cores over 5 s."""
+    if limit_s <= 0:
+        return 0.0
+    deadline = time.perf_counter() + limit_s
+    while True:
+        with Others() as o:
+            time.sleep(5.0)
+        if o.cores < below or time.perf_counter() >= deadline:
+            return o.cores
+        print(f"[waiting: other processes use {o.cores:.1f} cores]", flush=True)
 
 
 def machine() -> dict[str, str]:
@@ -213,9 +268,12 @@ def run_generate(loaded: Any, tmp: Path, **options: Any) -> dict[str, Any]:
     from mhbench.generate.pipeline import GenerateOptions, generate
 
     out = Path(tempfile.mkdtemp(prefix="gen-", dir=tmp))
+    wait_quiet(WAIT_QUIET_S)
     t0 = time.perf_counter()
-    result = generate(loaded, out, GenerateOptions(**options))
+    with Others() as others:
+        result = generate(loaded, out, GenerateOptions(**options))
     wall = time.perf_counter() - t0
+    print(f"  [generate(): {wall:.1f} s; {others.cores:.2f} cores busy elsewhere]", flush=True)
     timings = dict(getattr(result, "host_timings", {}) or {})
     n_plates = len(list((result.path / "background").glob("*/*.png"))) if result.complete else 0
     return {
@@ -224,6 +282,7 @@ def run_generate(loaded: Any, tmp: Path, **options: Any) -> dict[str, Any]:
         "complete": result.complete,
         "shards": result.shards_total,
         "plates": n_plates,
+        "others": others.cores,
     }
 
 
@@ -233,19 +292,28 @@ def run_bare(job: dict[str, Any], tmp: Path) -> dict[str, Any]:
     (folder / "job.json").write_text(json.dumps(job), encoding="utf-8")
     (folder / "bare.py").write_text(BARE_LOOP, encoding="utf-8")
     (folder / "png").mkdir()
+    wait_quiet(WAIT_QUIET_S)
     t0 = time.perf_counter()
-    proc = subprocess.run(
-        [sys.executable, str(folder / "bare.py"), str(folder / "job.json"), str(folder / "png")],
-        capture_output=True,
-        text=True,
-    )
+    with Others() as others:
+        proc = subprocess.run(
+            [
+                sys.executable,
+                str(folder / "bare.py"),
+                str(folder / "job.json"),
+                str(folder / "png"),
+            ],
+            capture_output=True,
+            text=True,
+        )
     wall = time.perf_counter() - t0
+    print(f"  [bare loop: {wall:.1f} s; {others.cores:.2f} cores busy elsewhere]", flush=True)
     line = next((ln for ln in proc.stdout.splitlines() if ln.startswith("BARE ")), None)
     if proc.returncode != 0 or line is None:
         tail = (proc.stdout + proc.stderr)[-2000:]
         raise RuntimeError(f"bare loop failed (exit {proc.returncode}):\n{tail}")
     data = json.loads(line[5:])
     data["wall_s"] = wall
+    data["others"] = others.cores
     return data
 
 
@@ -482,6 +550,8 @@ class Bench:
             f"{n} frames, {loaded.scenario.render.engine} ...]",
             flush=True,
         )
+        wait_quiet(WAIT_QUIET_S)
+        others = Others().__enter__()
         t0 = time.perf_counter()
         rss: dict[int, float] = {}
         renders: list[float] = []
@@ -502,6 +572,8 @@ class Bench:
                 renders.append(float(f[4]))
         proc.wait()
         wall = time.perf_counter() - t0
+        others.__exit__()
+        print(f"  [worker: {wall:.1f} s; {others.cores:.2f} cores busy elsewhere]", flush=True)
         print(
             f"\n== 5. worker memory over one {n}-frame shard (mhbench worker, not the bare loop) =="
         )
@@ -541,8 +613,17 @@ def main() -> None:
         help="seconds every human of paper-five-targets enters earlier (0 = as written)",
     )
     parser.add_argument("--workers", type=int, default=1, help="generate() --workers")
+    parser.add_argument(
+        "--wait-quiet",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="before each measurement wait up to S seconds for other processes to go idle",
+    )
     parser.add_argument("--keep", type=Path, help="keep the outputs in this folder")
     args = parser.parse_args()
+    global WAIT_QUIET_S
+    WAIT_QUIET_S = args.wait_quiet
 
     print("mhbench generation benchmark")
     for k, v in machine().items():

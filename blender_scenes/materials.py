@@ -48,6 +48,7 @@ def material(name: str, spec: dict[str, Any]) -> bpy.types.Material:
     kind = spec["type"]
     if kind == "color":
         bsdf.inputs["Base Color"].default_value = _rgba(spec["color"])
+        mat.diffuse_color = _rgba(spec["color"])  # what Workbench shows
         bsdf.inputs["Roughness"].default_value = float(spec.get("roughness", 0.8))
         return mat
     bsdf.inputs["Roughness"].default_value = 0.8
@@ -62,6 +63,8 @@ def material(name: str, spec: dict[str, Any]) -> bpy.types.Material:
         mapping.inputs["Scale"].default_value = (inv, inv, inv)
         tex.inputs["Color1"].default_value = _rgba(spec["colors"][0])
         tex.inputs["Color2"].default_value = _rgba(spec["colors"][1])
+        mean = [(a + b) / 2 for a, b in zip(spec["colors"][0], spec["colors"][1], strict=True)]
+        mat.diffuse_color = _rgba(mean)
     else:
         tex = nodes.new("ShaderNodeTexImage")
         tex.image = bpy.data.images.load(spec["path"], check_existing=True)

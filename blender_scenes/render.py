@@ -55,9 +55,9 @@ def configure(job: dict[str, Any]) -> None:
         c.seed = 0
         c.use_animated_seed = False
     else:
-        shading = scene.display.shading
-        shading.light = "STUDIO"
-        shading.color_type = "MATERIAL"
+        _workbench_beauty(scene)
+        for obj in scene.objects:  # instance ids as flat object colours (see render_camera)
+            obj.color = _id_color(obj.pass_index)
     layer = scene.view_layers[0]
     layer.use_pass_object_index = r["engine"] == "cycles"
     layer.use_pass_z = bool(job["passes"]["depth"])
@@ -68,8 +68,50 @@ def configure(job: dict[str, Any]) -> None:
     settings.exr_codec = "ZIP"
 
 
+ID_LEVELS = 32
+"""Workbench instance ids are written as base-32 digits in R, G and B (``digit / 32``):
+exact in the half floats Workbench renders with; ids up to 32**3 - 1."""
+
+
+def _id_color(index: int) -> tuple[float, float, float, float]:
+    digits = (index % ID_LEVELS, index // ID_LEVELS % ID_LEVELS, index // ID_LEVELS**2)
+    return (*(d / ID_LEVELS for d in digits), 1.0)
+
+
+def _workbench_beauty(scene: bpy.types.Scene) -> None:
+    shading = scene.display.shading
+    shading.light = "STUDIO"
+    shading.color_type = "MATERIAL"
+    shading.show_shadows = False
+    scene.display.render_aa = "8"
+
+
+def _workbench_ids(scene: bpy.types.Scene) -> None:
+    """Flat, unshaded object colours without anti-aliasing: a pixel holds one id."""
+    shading = scene.display.shading
+    shading.light = "FLAT"
+    shading.color_type = "OBJECT"
+    shading.show_shadows = False
+    shading.show_cavity = False
+    shading.show_object_outline = False
+    shading.show_specular_highlight = False
+    scene.display.render_aa = "OFF"
+
+
+def _render_to(scene: bpy.types.Scene, path: Path) -> None:
+    tmp = path.with_name(f".{path.name}.partial.exr")
+    scene.render.filepath = str(tmp)
+    bpy.ops.render.render(write_still=True)
+    os.replace(tmp, path)
+
+
 def render_camera(job: dict[str, Any], built: BuiltScene, camera: str, path: Path) -> None:
-    """Render the current frame from ``camera`` into ``path`` (EXR), atomically."""
+    """Render the current frame from ``camera`` into ``path`` (EXR), atomically.
+
+    Cycles writes the object-index pass into the same file. Workbench has no
+    such pass: it renders a second, flat image of id colours first
+    (``<frame>.ids.exr``), so that ``path`` existing means both are complete.
+    """
     scene = bpy.context.scene
     spec = next(c for c in job["cameras"] if c["name"] == camera)
     b = spec["blender"]
@@ -78,10 +120,11 @@ def render_camera(job: dict[str, Any], built: BuiltScene, camera: str, path: Pat
     scene.render.resolution_y = b["resolution_y"]
     scene.render.pixel_aspect_x = b["pixel_aspect_x"]
     scene.render.pixel_aspect_y = b["pixel_aspect_y"]
-    tmp = path.with_name(f".{path.stem}.partial.exr")
-    scene.render.filepath = str(tmp)
-    bpy.ops.render.render(write_still=True)
-    os.replace(tmp, path)
+    if scene.render.engine == "BLENDER_WORKBENCH":
+        _workbench_ids(scene)
+        _render_to(scene, path.with_name(f"{path.stem}.ids.exr"))
+        _workbench_beauty(scene)
+    _render_to(scene, path)
 
 
 def read_back_cameras(built: BuiltScene, job: dict[str, Any]) -> list[dict[str, Any]]:

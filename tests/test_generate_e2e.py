@@ -141,9 +141,15 @@ def test_resume_after_sigkill_gives_the_same_bytes(zero_error: Path, tmp_path: P
     assert not (tmp_path / ".zero-error.generating").exists()
 
 
-def test_full_silhouette_agrees_with_a_solo_render(tmp_path: Path) -> None:
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("smoke")
+    return generate(load_scenario(builtin_path("smoke")), out, GenerateOptions()).path
+
+
+def test_full_silhouette_agrees_with_a_solo_render(smoke: Path, tmp_path: Path) -> None:
+    both = Dataset.open(smoke).visibility()
     smoke = load_scenario(builtin_path("smoke"))
-    both = Dataset.open(generate(smoke, tmp_path / "both", GenerateOptions()).path).visibility()
     for keep in smoke.scenario.humans:
         solo_scenario = smoke.scenario.model_copy(
             update={"humans": [keep], "name": f"solo-{keep.id}"}
@@ -158,6 +164,21 @@ def test_full_silhouette_agrees_with_a_solo_render(tmp_path: Path) -> None:
         assert len(merged) == 2 * 15
         rel = np.abs(merged.visible_px_solo - merged.full_px) / merged.full_px
         assert rel.max() <= 0.02, rel.describe()
+
+
+def test_workbench_preview_has_the_same_ground_truth(smoke: Path, tmp_path: Path) -> None:
+    result = generate(
+        load_scenario(builtin_path("smoke")), tmp_path, GenerateOptions(engine="workbench")
+    )
+    assert verify_dataset(result.path).ok
+    cycles, preview = Dataset.open(smoke), Dataset.open(result.path)
+    a, b = cycles.visibility(), preview.visibility()
+    assert (a[["frame", "camera", "target_id"]] == b[["frame", "camera", "target_id"]]).all().all()
+    for column in ("visible_px", "full_px"):  # one pass index per pixel in both engines
+        rel = np.abs(a[column] - b[column]) / a["full_px"]
+        assert rel.max() <= 0.03, column
+    assert (cycles.trajectories() == preview.trajectories()).all().all()
+    assert not np.array_equal(cycles.read_frame("cam0", 3), preview.read_frame("cam0", 3))
 
 
 def test_light_changes_show_in_mean_v_and_labels(tmp_path: Path) -> None:

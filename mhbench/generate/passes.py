@@ -29,8 +29,11 @@ class RawPasses:
     depth: np.ndarray | None
 
 
-def read_exr(path: Path) -> RawPasses:
-    """Read a multilayer EXR written by the worker (OpenEXR)."""
+ID_LEVELS = 32
+"""Base of the Workbench id colours (see `mhbench.blender_scenes.render`)."""
+
+
+def _channels(path: Path) -> dict[str, np.ndarray]:
     import OpenEXR
 
     channels: dict[str, np.ndarray] = {}
@@ -38,13 +41,27 @@ def read_exr(path: Path) -> RawPasses:
         for part in f.parts:
             for name, ch in part.channels.items():
                 channels[name.split(".", 1)[-1]] = ch.pixels
+    return channels
+
+
+def read_exr(path: Path) -> RawPasses:
+    """Read a multilayer EXR written by the worker (OpenEXR).
+
+    The instance ids come from Cycles' object-index pass, or for Workbench
+    from the flat id-colour image ``<frame>.ids.exr`` beside it.
+    """
+    channels = _channels(path)
     rgb = np.stack([channels[f"Combined.{c}"] for c in "RGB"], axis=-1).astype(np.float32)
     index_key = next((k for k in channels if k.startswith(("Object Index", "IndexOB"))), None)
-    index = (
-        np.rint(channels[index_key]).astype(np.int32)
-        if index_key is not None
-        else np.zeros(rgb.shape[:2], np.int32)
-    )
+    ids_path = path.with_name(f"{path.stem}.ids.exr")
+    if index_key is not None:
+        index = np.rint(channels[index_key]).astype(np.int32)
+    elif ids_path.exists():
+        ids = _channels(ids_path)
+        digits = [np.rint(ids[f"Combined.{c}"] * ID_LEVELS).astype(np.int32) for c in "RGB"]
+        index = digits[0] + ID_LEVELS * digits[1] + ID_LEVELS**2 * digits[2]
+    else:
+        index = np.zeros(rgb.shape[:2], np.int32)
     depth_key = next((k for k in channels if k.startswith("Depth")), None)
     depth = channels[depth_key].astype(np.float32) if depth_key else None
     return RawPasses(rgb, index, depth)

@@ -214,6 +214,7 @@ class _Run:
             means.append(mean)
             files.extend(written)
             exr.unlink()
+            exr.with_name(f"{exr.stem}.ids.exr").unlink(missing_ok=True)
             self.advance(1)
 
         run_worker(self.command, job_path, log, shard.id, on_progress)
