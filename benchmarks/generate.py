@@ -537,6 +537,31 @@ class Bench:
             f"Workbench at least {GOAL_WORKBENCH:.0f}x faster per image ({speedup:.1f}x)",
             speedup >= GOAL_WORKBENCH,
         )
+        # Where a Workbench image's time goes: a quarter of the pixels shows how
+        # much of it is per-pixel work and how much a fixed cost per render.
+        from mhbench.scenario import LoadedScenario
+
+        frames = (0, min(2, self.args.frames))
+        rows = []
+        for engine in ("workbench", "cycles"):
+            for scale in (1.0, 0.5):
+                s = self.loaded.scenario
+                s = s.model_copy(
+                    update={"render": s.render.model_copy(update={"resolution_scale": scale})}
+                )
+                loaded = LoadedScenario(s, self.loaded.source, self.loaded.base_dir)
+                job = render_job(loaded, self.tmp / "probe", engine=engine, frames=frames)
+                b = run_bare(job, self.tmp)
+                size = job["cameras"][0]["blender"]
+                rows.append(
+                    (
+                        f"{engine} {size['resolution_x']}x{size['resolution_y']}",
+                        f"{statistics.median(b['render_s']):.3f}",
+                        f"{b['render_s'][0]:.3f}",
+                    )
+                )
+        print(f"  bare loop, {frames[1]} frames x 4 cameras, PNG:")
+        table(rows, ("engine, size", "median s / image", "first image"))
 
     def memory(self) -> None:
         n = self.args.long_frames

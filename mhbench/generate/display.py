@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 
@@ -11,7 +12,8 @@ __all__ = ["progress_display"]
 
 @contextmanager
 def progress_display(name: str) -> Iterator[Callable[[int], Callable[[int], None]]]:
-    """Yields ``start(total) -> advance(n)``; draws to stderr, only on a terminal."""
+    """Yields ``start(total) -> advance(n)``: a live bar on a terminal, else a
+    line on stderr at every tenth of the work."""
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,
@@ -44,7 +46,26 @@ def progress_display(name: str) -> Iterator[Callable[[int], Callable[[int], None
 
     def start(total: int) -> Callable[[int], None]:
         task = progress.add_task("render", total=total)
-        return lambda n: progress.advance(task, n)
+        if not progress.disable:
+            return lambda n: progress.advance(task, n)
+        # Not a terminal (a CI log): a line at every tenth of the work instead.
+        state = {"done": 0, "shown": 0, "t0": time.perf_counter()}
+
+        def advance(n: int) -> None:
+            state["done"] += n
+            tenth = state["done"] * 10 // max(total, 1)
+            if tenth > state["shown"]:
+                state["shown"] = tenth
+                elapsed = time.perf_counter() - state["t0"]
+                rate = state["done"] / elapsed if elapsed > 0 else 0.0
+                left = (total - state["done"]) / rate if rate > 0 else float("nan")
+                print(
+                    f"{name}: {state['done']}/{total} images, {rate:.2f} img/s, {left:.0f} s left",
+                    file=sys.stderr,
+                    flush=True,
+                )
+
+        return advance
 
     with progress:
         yield start
