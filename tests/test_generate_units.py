@@ -242,3 +242,27 @@ def test_generate_command_checks_its_options(
     assert "expected cycles or workbench" in capsys.readouterr().err
     assert main(["generate", "smoke", "-o", str(tmp_path), "--cameras", "cam9"]) == 2
     assert "no camera named cam9" in capsys.readouterr().err
+
+
+def test_lighting_training_set_is_balanced_and_seeded() -> None:
+    from mhbench.generate.pipeline import lighting_training_set
+
+    rng = np.random.default_rng(0)
+    n = 300
+    lighting = pd.DataFrame({
+        "frame": np.repeat(np.arange(n // 2), 2),
+        "camera": ["cam0", "cam1"] * (n // 2),
+        "condition": rng.choice(["insufficient", "good", "saturated"], size=n, p=[0.5, 0.4, 0.1]),
+        "light_level": rng.uniform(0, 5, n),
+        "mean_v": rng.uniform(0, 255, n),
+    })
+    table = lighting_training_set(lighting, 40, seed=7)
+    counts = table["condition"].value_counts().to_dict()
+    saturated = int((lighting.condition == "saturated").sum())
+    assert counts == {"good": 40, "insufficient": 40, "saturated": min(40, saturated)}
+    assert table.equals(lighting_training_set(lighting, 40, seed=7))
+    assert not table.equals(lighting_training_set(lighting, 40, seed=8))
+    row = table.iloc[0]
+    assert row.image == f"frames/{row.camera}/{row.frame:06d}.png"
+    merged = table.merge(lighting, on=["frame", "camera"], suffixes=("", "_src"))
+    assert (merged.condition == merged.condition_src).all()

@@ -303,6 +303,9 @@ def _finalize(run: _Run, shards: list[Shard], n_frames: int, blender_version: st
         inside[h.id] = flags
     events = events_table(visibility, conditions, inside, n_frames)
     w = run.writer
+    if s.outputs.lighting_train_per_class:
+        table = lighting_training_set(lighting, s.outputs.lighting_train_per_class, s.seed)
+        w.write_extra("lighting_train.csv", table.to_csv(index=False, lineterminator="\n").encode())
     w.write_scenario_yaml(scenario_to_yaml(s))
     w.write_calibration([conv.cameras[name] for name in run.rcs])
     if s.outputs.trajectories:
@@ -346,6 +349,32 @@ def worker_timings(logs: Path) -> dict[str, float]:
                 out["render_s"] += float(fields[4])
                 out["images"] += 1
     return out
+
+
+def lighting_training_set(lighting: pd.DataFrame, per_class: int, seed: int) -> pd.DataFrame:
+    """Up to ``per_class`` images of each lighting class, chosen with the scenario seed.
+
+    Columns ``image`` (dataset-relative PNG path), ``camera``, ``frame``,
+    ``condition`` (the label), ``light_level``, ``mean_v``; sorted by
+    condition, frame and camera.
+    """
+    rng = np.random.default_rng([seed, 4_100])
+    picked = []
+    for _condition, group in lighting.sort_values(["frame", "camera"]).groupby(
+        "condition", sort=True
+    ):
+        take = rng.choice(len(group), size=min(per_class, len(group)), replace=False)
+        picked.append(group.iloc[np.sort(take)])
+    table = pd.concat(picked) if picked else lighting.iloc[:0]
+    table = table.sort_values(["condition", "frame", "camera"], kind="mergesort")
+    table.insert(
+        0,
+        "image",
+        [f"frames/{c}/{f:06d}.png" for c, f in zip(table.camera, table.frame, strict=True)],
+    )
+    return table[["image", "camera", "frame", "condition", "light_level", "mean_v"]].reset_index(
+        drop=True
+    )
 
 
 def _blender_version(work: Path) -> str | None:

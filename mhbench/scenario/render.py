@@ -64,3 +64,9 @@ class Outputs(Model):
     lighting_thresholds: LightingThresholds = Field(
         LightingThresholds(), description="Labels of lighting.csv."
     )
+    lighting_train_per_class: int | None = Field(
+        None,
+        ge=1,
+        description="Also write extras/lighting_train.csv: up to this many frames per lighting "
+        "class (seeded choice), the SVM's training set (paper §4.1 used about 4000 per class).",
+    )

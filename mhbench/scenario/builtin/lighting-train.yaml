@@ -12,6 +12,7 @@ lights:
   - {type: area, name: panel-ne, position: [1.5, 1.5, 2.95], power_w: 100, schedule: [{type: random_levels, every_s: 0.4, low: 0.01, high: 12.0}]}
   - {type: area, name: panel-nw, position: [-1.5, 1.5, 2.95], power_w: 100, schedule: [{type: random_levels, every_s: 0.4, low: 0.01, high: 12.0}]}
   - {type: sun, name: window, direction: [0.4, 0.3, -1.0], strength: 0.5, schedule: [{type: random_levels, every_s: 1.3, low: 0.02, high: 10.0}]}
+outputs: {lighting_train_per_class: 400}
 humans:
   - id: 1
     appearance: {upper: "#af601a", lower: "#283747"}
