@@ -204,3 +204,22 @@ def test_light_changes_show_in_mean_v_and_labels(tmp_path: Path) -> None:
     assert v[165] > 1.2 * v[164] and v[195] < v[194] / 1.2
     changes = ds.events().query("kind == 'light_change'")["start_frame"].tolist()
     assert changes == [75, 105, 165, 195]
+
+
+def test_frames_option_renders_part_then_resume_finishes(tmp_path: Path) -> None:
+    scenario = tmp_path / "long.yaml"
+    scenario.write_text(
+        "extends: smoke\nname: long\nduration_s: 5\n"
+        "cameras:\n  - name: cam0\n    resolution: [40, 30]\n"
+        "    intrinsics: {type: pinhole, fx: 26.3, fy: 26.2, cx: 20.1, cy: 14.8}\n"
+        "    extrinsics: {type: look_at, position: [-2.8, -2.8, 2.6], look_at: [0.0, 0.0, 0.9]}\n"
+        "render: {samples: 1}\n",
+        encoding="utf-8",
+    )
+    loaded = load_scenario(scenario)
+    part = generate(loaded, tmp_path, GenerateOptions(frames=(0, 30)))
+    assert not part.complete and (part.shards_done, part.shards_total) == (1, 2)
+    assert not (tmp_path / "long").exists()
+    rest = generate(loaded, tmp_path, GenerateOptions(resume=True))
+    assert rest.complete and rest.shards_kept == 1
+    assert verify_dataset(rest.path).ok

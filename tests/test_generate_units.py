@@ -249,13 +249,17 @@ def test_lighting_training_set_is_balanced_and_seeded() -> None:
 
     rng = np.random.default_rng(0)
     n = 300
-    lighting = pd.DataFrame({
-        "frame": np.repeat(np.arange(n // 2), 2),
-        "camera": ["cam0", "cam1"] * (n // 2),
-        "condition": rng.choice(["insufficient", "good", "saturated"], size=n, p=[0.5, 0.4, 0.1]),
-        "light_level": rng.uniform(0, 5, n),
-        "mean_v": rng.uniform(0, 255, n),
-    })
+    lighting = pd.DataFrame(
+        {
+            "frame": np.repeat(np.arange(n // 2), 2),
+            "camera": ["cam0", "cam1"] * (n // 2),
+            "condition": rng.choice(
+                ["insufficient", "good", "saturated"], size=n, p=[0.5, 0.4, 0.1]
+            ),
+            "light_level": rng.uniform(0, 5, n),
+            "mean_v": rng.uniform(0, 255, n),
+        }
+    )
     table = lighting_training_set(lighting, 40, seed=7)
     counts = table["condition"].value_counts().to_dict()
     saturated = int((lighting.condition == "saturated").sum())

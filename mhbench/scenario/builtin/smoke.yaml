@@ -25,5 +25,5 @@ humans:
     appearance: {upper: "#2e8b57", lower: "#3b3b3b"}
     motion:
       type: path
-      waypoints: [{position: [1.0, -0.6]}, {position: [-0.2, 0.4]}]
+      waypoints: [{position: [1.0, -0.6]}, {position: [0.7, 0.8]}]
       speed_mps: 1.4
