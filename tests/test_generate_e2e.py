@@ -117,28 +117,57 @@ def test_markers_render_where_calibration_projects_them(zero_error: Path) -> Non
     assert max(errors) <= 0.5, errors
 
 
-def test_same_result_with_more_workers(zero_error: Path, tmp_path: Path) -> None:
-    result = generate(load_scenario(ZERO_ERROR), tmp_path, GenerateOptions(workers=2))
-    assert _files(result.path) == _files(zero_error)
+LONG = (
+    "extends: smoke\nname: long\nduration_s: 5\n"
+    "cameras:\n"
+    "  - name: cam0\n    resolution: [40, 30]\n"
+    "    intrinsics: {type: pinhole, fx: 26.3, fy: 26.2, cx: 20.1, cy: 14.8}\n"
+    "    extrinsics: {type: look_at, position: [-2.8, -2.8, 2.6], look_at: [0.0, 0.0, 0.9]}\n"
+    "  - name: cam1\n    resolution: [40, 30]\n"
+    "    intrinsics: {type: pinhole, fx: 25.7, fy: 26.9, cx: 19.4, cy: 15.3}\n"
+    "    distortion: [-0.2, 0.04, 0.0, 0.0, 0.0]\n"
+    "    extrinsics: {type: look_at, position: [2.8, -2.8, 2.6], look_at: [0.0, 0.0, 0.9]}\n"
+    "render: {samples: 2, sensor_noise: {sigma: 2.0}}\n"
+)
+"""75 frames (3 shards) of two tiny cameras, one distorted, with sensor noise."""
 
 
-def test_resume_after_sigkill_gives_the_same_bytes(zero_error: Path, tmp_path: Path) -> None:
-    cmd = [sys.executable, "-m", "mhbench.cli", "generate", str(ZERO_ERROR), "-o", str(tmp_path)]
+@pytest.fixture(scope="module")
+def long_scenario(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, Path]:
+    folder = tmp_path_factory.mktemp("long")
+    path = folder / "long.yaml"
+    path.write_text(LONG, encoding="utf-8")
+    result = generate(load_scenario(path), folder / "one-worker", GenerateOptions(workers=1))
+    assert result.complete and result.shards_total == 3
+    return path, result.path
+
+
+def test_same_result_with_more_workers(long_scenario: tuple[Path, Path], tmp_path: Path) -> None:
+    path, reference = long_scenario
+    result = generate(load_scenario(path), tmp_path, GenerateOptions(workers=2))
+    assert _files(result.path) == _files(reference)
+
+
+def test_resume_after_sigkill_gives_the_same_bytes(
+    long_scenario: tuple[Path, Path], tmp_path: Path
+) -> None:
+    path, reference = long_scenario
+    cmd = [sys.executable, "-m", "mhbench.cli", "generate", str(path), "-o", str(tmp_path)]
     proc = subprocess.Popen(
         cmd, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.STDOUT
     )
-    progress = tmp_path / ".zero-error.generating" / "progress.json"
+    progress = tmp_path / ".long.generating" / "progress.json"
     deadline = time.monotonic() + 120
     while not progress.exists() and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.05)
+        time.sleep(0.02)
     assert proc.poll() is None, "the run finished before it could be interrupted"
-    os.killpg(proc.pid, signal.SIGKILL)
+    os.killpg(proc.pid, signal.SIGKILL)  # the generator and its Blender workers
     proc.wait()
-    assert not (tmp_path / "zero-error").exists()
+    assert not (tmp_path / "long").exists()
     out = subprocess.run([*cmd, "--resume"], capture_output=True, text=True, check=True)
     assert "kept 1 of 3 shards" in out.stdout or "kept 2 of 3 shards" in out.stdout, out.stdout
-    assert _files(tmp_path / "zero-error") == _files(zero_error)
-    assert not (tmp_path / ".zero-error.generating").exists()
+    assert _files(tmp_path / "long") == _files(reference)
+    assert not (tmp_path / ".long.generating").exists()
 
 
 @pytest.fixture(scope="module")
@@ -206,20 +235,14 @@ def test_light_changes_show_in_mean_v_and_labels(tmp_path: Path) -> None:
     assert changes == [75, 105, 165, 195]
 
 
-def test_frames_option_renders_part_then_resume_finishes(tmp_path: Path) -> None:
-    scenario = tmp_path / "long.yaml"
-    scenario.write_text(
-        "extends: smoke\nname: long\nduration_s: 5\n"
-        "cameras:\n  - name: cam0\n    resolution: [40, 30]\n"
-        "    intrinsics: {type: pinhole, fx: 26.3, fy: 26.2, cx: 20.1, cy: 14.8}\n"
-        "    extrinsics: {type: look_at, position: [-2.8, -2.8, 2.6], look_at: [0.0, 0.0, 0.9]}\n"
-        "render: {samples: 1}\n",
-        encoding="utf-8",
-    )
-    loaded = load_scenario(scenario)
+def test_frames_option_renders_part_then_resume_finishes(
+    long_scenario: tuple[Path, Path], tmp_path: Path
+) -> None:
+    path, reference = long_scenario
+    loaded = load_scenario(path)
     part = generate(loaded, tmp_path, GenerateOptions(frames=(0, 30)))
-    assert not part.complete and (part.shards_done, part.shards_total) == (1, 2)
+    assert not part.complete and (part.shards_done, part.shards_total) == (1, 3)
     assert not (tmp_path / "long").exists()
     rest = generate(loaded, tmp_path, GenerateOptions(resume=True))
     assert rest.complete and rest.shards_kept == 1
-    assert verify_dataset(rest.path).ok
+    assert _files(rest.path) == _files(reference)

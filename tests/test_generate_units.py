@@ -70,16 +70,13 @@ def test_srgb_encoding_and_bgr_order() -> None:
 
 
 def test_shards_do_not_depend_on_anything_but_the_scenario() -> None:
-    shards = plan_shards(["cam0", "cam1"], 130, [("good", 0), ("insufficient", 75)])
-    assert [(s.id, s.start, s.stop) for s in shards] == [
-        ("cam0-000000", 0, 60),
-        ("cam0-000060", 60, 120),
-        ("cam0-000120", 120, 130),
-        ("cam1-000000", 0, 60),
-        ("cam1-000060", 60, 120),
-        ("cam1-000120", 120, 130),
+    shards = plan_shards(["cam0", "cam1"], 70, [("good", 0), ("insufficient", 45)])
+    assert [(s.id, s.cameras, s.start, s.stop) for s in shards] == [
+        ("frames-000000", ("cam0", "cam1"), 0, 30),
+        ("frames-000030", ("cam0", "cam1"), 30, 60),
+        ("frames-000060", ("cam0", "cam1"), 60, 70),
     ]
-    assert [bool(s.plates) for s in shards] == [True, False, False, True, False, False]
+    assert [s.plates for s in shards] == [(("good", 0), ("insufficient", 45)), (), ()]
 
 
 def test_plates_one_per_lighting_condition() -> None:
@@ -101,9 +98,9 @@ def test_job_is_plain_deterministic_json(tmp_path: Path) -> None:
     assert len(twin["keys"]["foot"]) == s.n_frames
     job = shard_job(a, plan_shards(["cam0"], s.n_frames, [])[0], tmp_path, 1)
     assert job["shard"] == {
-        "id": "cam0-000000",
+        "id": "frames-000000",
         "cameras": ["cam0"],
-        "frames": [0, 60],
+        "frames": [0, 30],
         "plates": [],
     }
     assert job["render"]["threads"] == 1 and a["render"].get("threads") is None

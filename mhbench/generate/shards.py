@@ -1,7 +1,9 @@
-"""Split a scenario's rendering into shards (camera x frame range).
+"""Split a scenario's rendering into shards: frame ranges, each rendered for every camera.
 
-The split depends only on the scenario (never on ``--workers``), so every
-run plans the same shards and writes the same manifest.
+A shard renders all cameras of its frames from one built scene (one
+``frame_set`` per frame, Cycles' persistent data shared between the
+cameras). The split depends only on the scenario (never on ``--workers``),
+so every run plans the same shards and writes the same manifest.
 """
 
 from __future__ import annotations
@@ -12,9 +14,10 @@ from mhbench.generate.job import Shard
 
 __all__ = ["FRAMES_PER_SHARD", "plan_shards"]
 
-FRAMES_PER_SHARD = 60
-"""Frames of one camera per shard: long enough to amortise building the scene
-(about a second), short enough to balance work over processes."""
+FRAMES_PER_SHARD = 30
+"""Frames per shard: long enough to amortise starting Blender and building the
+scene (about a second), short enough to spread a 300-frame scenario over
+several processes and to lose little when a run is interrupted."""
 
 
 def plan_shards(
@@ -23,18 +26,14 @@ def plan_shards(
     plates: Sequence[tuple[str, int]],
     frames_per_shard: int = FRAMES_PER_SHARD,
 ) -> list[Shard]:
-    """Shards in a fixed order; each camera's first shard also renders its plates."""
-    shards = []
-    for cam in cameras:
-        for start in range(0, n_frames, frames_per_shard):
-            stop = min(n_frames, start + frames_per_shard)
-            shards.append(
-                Shard(
-                    id=f"{cam}-{start:06d}",
-                    cameras=(cam,),
-                    start=start,
-                    stop=stop,
-                    plates=tuple(plates) if start == 0 else (),
-                )
-            )
-    return shards
+    """Shards in frame order; the first also renders the empty-scene plates."""
+    return [
+        Shard(
+            id=f"frames-{start:06d}",
+            cameras=tuple(cameras),
+            start=start,
+            stop=min(n_frames, start + frames_per_shard),
+            plates=tuple(plates) if start == 0 else (),
+        )
+        for start in range(0, n_frames, frames_per_shard)
+    ]
