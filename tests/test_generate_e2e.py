@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 import subprocess
@@ -14,6 +15,7 @@ import numpy as np
 import pytest
 
 from mhbench.dataset import Dataset, verify_dataset
+from mhbench.errors import MhbenchError
 from mhbench.generate import GenerateOptions, generate
 from mhbench.scenario import builtin_path, load_scenario
 
@@ -246,3 +248,35 @@ def test_frames_option_renders_part_then_resume_finishes(
     rest = generate(loaded, tmp_path, GenerateOptions(resume=True))
     assert rest.complete and rest.shards_kept == 1
     assert _files(rest.path) == _files(reference)
+
+
+def test_a_crashing_worker_fails_its_shard_only(
+    long_scenario: tuple[Path, Path], tmp_path: Path
+) -> None:
+    path, reference = long_scenario
+    # A stand-in "Blender executable": runs the real worker script by path (as
+    # `blender --python worker.py -- JOB` would), but crashes on the middle shard.
+    blender = tmp_path / "blender"
+    blender.write_text(
+        "#!/bin/sh\n"
+        "for last; do :; done\n"
+        'case "$last" in *frames-000030*) echo "simulated crash" >&2; exit 3;; esac\n'
+        'while [ "$1" != "--python" ]; do shift; done\n'
+        f'exec {sys.executable} "$2" -- "$last"\n',
+        encoding="utf-8",
+    )
+    blender.chmod(0o755)
+    loaded = load_scenario(path)
+    with pytest.raises(MhbenchError) as info:
+        generate(loaded, tmp_path, GenerateOptions(workers=2, blender=blender))
+    message = str(info.value)
+    assert "1 of 3 shards failed" in message and "frames-000030: exit status 3" in message
+    log = tmp_path / ".long.generating" / "logs" / "frames-000030.log"
+    assert f"Blender log {log}" in message and "simulated crash" in log.read_text()
+    assert "--resume" in message
+    progress = json.loads((tmp_path / ".long.generating" / "progress.json").read_text())
+    assert sorted(progress["done"]) == ["frames-000000", "frames-000060"]
+    assert list(progress["failed"]) == ["frames-000030"]
+    result = generate(loaded, tmp_path, GenerateOptions(resume=True))
+    assert result.shards_kept == 2
+    assert _files(result.path) == _files(reference)

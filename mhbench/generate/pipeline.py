@@ -457,21 +457,23 @@ def generate(
         threads or 0,
         advance,
     )
-    failures: list[WorkerFailed] = []
+    failures: dict[str, str] = {}
     with ThreadPoolExecutor(max_workers=workers) as pool:
         futures = {pool.submit(run.shard, sh): sh for sh in todo}
         for fut in as_completed(futures):
+            shard = futures[fut]
             try:
                 fut.result()
             except WorkerFailed as exc:
-                failures.append(exc)
+                failures[shard.id] = f"exit status {exc.returncode}, Blender log {exc.log}"
+            except Exception as exc:  # a conversion bug must not stop the other shards
+                failures[shard.id] = f"{type(exc).__name__}: {exc}"
     if failures:
-        listed = "\n".join(
-            f"  shard {f.shard}: exit status {f.returncode}, log {f.log}" for f in failures
-        )
+        progress.mark_failed(failures)
+        listed = "\n".join(f"  shard {sid}: {why}" for sid, why in sorted(failures.items()))
         raise MhbenchError(
-            f"{len(failures)} of {len(todo)} shards failed; the others are kept:\n{listed}\n"
-            f"Fix the cause and run the same command with --resume to finish."
+            f"{len(failures)} of {len(todo)} shards failed; the others are kept in {work}:\n"
+            f"{listed}\nFix the cause and run the same command with --resume to finish."
         )
     done = (
         sum(progress.verified(sh.id, writer.staging) for sh in shards)

@@ -26,6 +26,8 @@ class Progress:
     scenario_hash: str
     done: dict[str, dict[str, str]] = field(default_factory=dict)
     """shard id -> {dataset-relative path: sha256}"""
+    failed: dict[str, str] = field(default_factory=dict)
+    """shard id -> why it failed (with the Blender log's path), from the last run"""
     _lock: threading.Lock = field(default_factory=threading.Lock, repr=False)
 
     @classmethod
@@ -37,7 +39,8 @@ class Progress:
             return cls(path, scenario_hash)
         if data.get("scenario_hash") != scenario_hash:
             return cls(path, scenario_hash)
-        return cls(path, scenario_hash, {k: dict(v) for k, v in data.get("done", {}).items()})
+        done = {k: dict(v) for k, v in data.get("done", {}).items()}
+        return cls(path, scenario_hash, done, dict(data.get("failed", {})))
 
     def verified(self, shard: str, dataset_root: Path) -> bool:
         """Whether ``shard`` is recorded done and all its files still match."""
@@ -55,10 +58,18 @@ class Progress:
         digests = {rel: sha256_file(dataset_root / rel) for rel in sorted(files)}
         with self._lock:
             self.done[shard] = digests
-            blob = json.dumps(
-                {"scenario_hash": self.scenario_hash, "done": self.done}, indent=1, sort_keys=True
-            )
-            atomic_write_bytes(self.path, blob.encode("utf-8"))
+            self.failed.pop(shard, None)
+            self._save()
+
+    def mark_failed(self, reasons: dict[str, str]) -> None:
+        """Record failed shards and why (they are rendered again on resume)."""
+        with self._lock:
+            self.failed.update(reasons)
+            self._save()
+
+    def _save(self) -> None:
+        data = {"scenario_hash": self.scenario_hash, "done": self.done, "failed": self.failed}
+        atomic_write_bytes(self.path, json.dumps(data, indent=1, sort_keys=True).encode("utf-8"))
 
     def forget(self, shard: str) -> None:
         """Drop a shard whose files no longer match (it is rendered again)."""
