@@ -280,3 +280,37 @@ def test_a_crashing_worker_fails_its_shard_only(
     result = generate(loaded, tmp_path, GenerateOptions(resume=True))
     assert result.shards_kept == 2
     assert _files(result.path) == _files(reference)
+
+
+def test_smoke_renders_and_verifies(smoke: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from mhbench.cli import main
+
+    assert main(["verify", str(smoke)]) == 0
+    assert capsys.readouterr().out.strip() == f"ok: {smoke}"
+    ds = Dataset.open(smoke)
+    assert (ds.n_frames, len(ds.cameras), len(ds.trajectories())) == (15, 2, 30)
+    assert sorted(p.stem for p in (smoke / "background" / "cam0").iterdir()) == ["good"]
+
+
+def test_depth_is_the_distance_along_the_optical_axis(zero_error: Path) -> None:
+    import OpenEXR
+
+    ds = Dataset.open(zero_error)
+    markers = load_scenario(ZERO_ERROR).scenario.markers
+    checked = 0
+    for cam in ds.cameras[:2]:  # pinhole cameras: no resampling of the depth
+        with OpenEXR.File(str(zero_error / f"extras/depth/{cam.name}/000000.exr")) as f:
+            depth = f.channels()["Z"].pixels
+        assert depth.shape == (cam.height, cam.width)
+        for m in markers:
+            centre = np.array(m.position)
+            u, v = cam.project(centre)
+            if not (0 <= u < cam.width and 0 <= v < cam.height):
+                continue
+            z = cam.to_camera(centre)[2]
+            got = depth[round(v), round(u)]
+            if got < z - 2 * m.radius_m or got > z:  # another surface (a human) in front
+                continue
+            assert abs(got - (z - m.radius_m)) < 0.02, (cam.name, got, z)
+            checked += 1
+    assert checked >= 2

@@ -44,4 +44,4 @@ room:
   walls: {type: color, color: "#000000"}
 lights: []
 render: {samples: 16}
-outputs: {instance_masks: true, background: false}
+outputs: {instance_masks: true, depth: true, background: false}
