@@ -306,3 +306,12 @@ def test_scenarios_command_lists_and_shows(capsys: pytest.CaptureFixture[str]) -
     assert capsys.readouterr().out == builtin_path("smoke").read_text(encoding="utf-8")
     assert main(["scenarios", "show", "smoke", "--resolved"]) == 0
     assert "samples: 4" in capsys.readouterr().out
+
+
+def test_tracking_area_contains_points_of_a_non_convex_polygon() -> None:
+    from mhbench.scenario.room import TrackingArea
+
+    area = TrackingArea(polygon=[(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)])  # an L
+    pts = np.array([[0.5, 0.5], [1.5, 0.5], [0.5, 1.5], [1.5, 1.5], [2.5, 0.5], [-0.1, 1.0]])
+    assert area.contains(pts).tolist() == [True, True, True, False, False, False]
+    assert area.contains((0.5, 1.5)) is True

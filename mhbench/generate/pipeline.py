@@ -15,7 +15,7 @@ import json
 import shutil
 import threading
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -252,19 +252,6 @@ def _states(work: Path, n_frames: int) -> list[FrameState]:
     return [found[f] for f in range(n_frames)]
 
 
-def _inside(poly: Sequence[tuple[float, float]], x: np.ndarray, y: np.ndarray) -> np.ndarray:
-    """Even-odd point-in-polygon for arrays of points."""
-    inside = np.zeros(len(x), dtype=bool)
-    n = len(poly)
-    for i in range(n):
-        (x1, y1), (x2, y2) = poly[i], poly[(i + 1) % n]
-        crosses = (y1 > y) != (y2 > y)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            xc = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
-        inside ^= crosses & (x < xc)
-    return inside
-
-
 def _finalize(run: _Run, shards: list[Shard], n_frames: int, blender_version: str | None) -> Path:
     s = run.scenario
     conv = run.converters.get("main") or run.converter(run.work / "raw" / shards[0].id)
@@ -294,12 +281,11 @@ def _finalize(run: _Run, shards: list[Shard], n_frames: int, blender_version: st
         ]
     )
     inside: dict[int, np.ndarray] = {}
-    poly = s.tracking_area.polygon
     for h in s.humans:
         flags = np.zeros(n_frames, dtype=bool)
         t = trajectories[trajectories["target_id"] == h.id] if len(trajectories) else trajectories
         if len(t):
-            flags[t["frame"].to_numpy()] = _inside(poly, t["x"].to_numpy(), t["y"].to_numpy())
+            flags[t["frame"].to_numpy()] = s.tracking_area.contains(t[["x", "y"]].to_numpy())
         inside[h.id] = flags
     events = events_table(visibility, conditions, inside, n_frames)
     w = run.writer

@@ -38,6 +38,7 @@ import numpy as np
 from mhbench.scenario.diagnostics import Diagnostic
 from mhbench.scenario.humans import Follow, Human, PathMotion, SideBySide, Stand, Wander
 from mhbench.scenario.model import Scenario
+from mhbench.scenario.room import TrackingArea
 from mhbench.scenario.yaml_source import DataPath
 
 __all__ = [
@@ -631,16 +632,6 @@ def _path_plan(
     return curve, _Profile(tb, sb), by_waypoint
 
 
-def _inside(poly: np.ndarray, p: np.ndarray) -> bool:
-    """Even-odd point-in-polygon test."""
-    x, y = p
-    x0, y0 = poly[:, 0], poly[:, 1]
-    x1, y1 = np.roll(x0, -1), np.roll(y0, -1)
-    crosses = (y0 > y) != (y1 > y)
-    xs = x0 + (y - y0) * (x1 - x0) / np.where(y1 != y0, y1 - y0, 1.0)
-    return bool(np.count_nonzero(crosses & (x < xs)) % 2)
-
-
 def _segment_leaves(poly: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
     """Whether segment a-b crosses an edge of the polygon."""
     e0, e1 = poly, np.roll(poly, -1, axis=0)
@@ -655,11 +646,12 @@ def _segment_leaves(poly: np.ndarray, a: np.ndarray, b: np.ndarray) -> bool:
     return bool(np.any((o1 * o2 < 0) & (o3 * o4 < 0)))
 
 
-def _random_point(rng: np.random.Generator, poly: np.ndarray) -> np.ndarray | None:
+def _random_point(rng: np.random.Generator, area: TrackingArea) -> np.ndarray | None:
+    poly = np.asarray(area.polygon, dtype=np.float64)
     lo, hi = poly.min(axis=0), poly.max(axis=0)
     for _ in range(1000):
         p = rng.uniform(lo, hi)
-        if _inside(poly, p):
+        if area.contains(p):
             return p
     return None
 
@@ -721,7 +713,7 @@ class _Planner:
         poly = np.asarray(self.s.tracking_area.polygon, dtype=np.float64)
         start = np.asarray(m.start, dtype=np.float64) if m.start is not None else None
         if start is None:
-            start = _random_point(rng, poly)
+            start = _random_point(rng, self.s.tracking_area)
             if start is None:
                 start = poly.mean(axis=0)
         others = [self._avoid_track(i) for i in self.raw]
@@ -734,13 +726,13 @@ class _Planner:
             cur = points[-1]
             best: tuple[float, np.ndarray, float] | None = None
             for _ in range(WANDER_TRIES):
-                goal = _random_point(rng, poly)
+                goal = _random_point(rng, self.s.tracking_area)
                 pause = float(rng.uniform(lo, hi)) if hi > lo else float(lo)
                 if goal is None:
                     break
                 length = math.dist(cur, goal)
                 if length < WANDER_MIN_LEG_M or (
-                    _inside(poly, cur) and _segment_leaves(poly, cur, goal)
+                    self.s.tracking_area.contains(cur) and _segment_leaves(poly, cur, goal)
                 ):
                     continue
                 clear = self._clearance(others, cur, goal, t, pause, m.speed_mps, enter, leave)

@@ -119,3 +119,22 @@ class TrackingArea(Model):
         min_length=3,
         description="Vertices (x, y) in metres, in order (either winding).",
     )
+
+    def contains(self, xy: Any) -> Any:
+        """Whether floor points lie inside the polygon (even-odd rule).
+
+        ``xy``: (n, 2) metres -> (n,) bool, or one (2,) point -> bool.
+        """
+        import numpy as np
+
+        pts = np.asarray(xy, dtype=np.float64)
+        single = pts.ndim == 1
+        pts = pts.reshape(-1, 2)
+        poly = np.asarray(self.polygon, dtype=np.float64)
+        x0, y0 = poly[:, 0], poly[:, 1]
+        x1, y1 = np.roll(x0, -1), np.roll(y0, -1)
+        px, py = pts[:, :1], pts[:, 1:]
+        crosses = (y0 > py) != (y1 > py)
+        xc = x0 + (py - y0) * (x1 - x0) / np.where(y1 != y0, y1 - y0, 1.0)
+        inside = np.count_nonzero(crosses & (px < xc), axis=1) % 2 == 1
+        return bool(inside[0]) if single else inside
