@@ -64,8 +64,8 @@ def configure(job: dict[str, Any]) -> None:
     settings = render.image_settings
     settings.media_type = "MULTI_LAYER_IMAGE"
     settings.file_format = "OPEN_EXR_MULTILAYER"
-    settings.color_depth = "32"
-    settings.exr_codec = "ZIP"
+    settings.color_depth = "32"  # the object-index pass needs exact integers
+    settings.exr_codec = "ZIP"  # measured: no slower than no compression here
 
 
 ID_LEVELS = 32
@@ -83,7 +83,7 @@ def _workbench_beauty(scene: bpy.types.Scene) -> None:
     shading.light = "STUDIO"
     shading.color_type = "MATERIAL"
     shading.show_shadows = False
-    scene.display.render_aa = "8"
+    scene.display.render_aa = "FXAA"  # one sample: 8x AA would cost 8 software-GL passes
 
 
 def _workbench_ids(scene: bpy.types.Scene) -> None:
