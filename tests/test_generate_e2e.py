@@ -314,3 +314,27 @@ def test_depth_is_the_distance_along_the_optical_axis(zero_error: Path) -> None:
             assert abs(got - (z - m.radius_m)) < 0.02, (cam.name, got, z)
             checked += 1
     assert checked >= 2
+
+
+def test_textures_and_mannequins_render(tmp_path: Path) -> None:
+    """Image textures (floor and a human) and a walking mannequin go through Blender."""
+    texture = np.zeros((64, 64, 3), dtype=np.uint8)
+    texture[::8] = 255
+    texture[:, ::8] = (0, 0, 255)
+    cv2.imwrite(str(tmp_path / "grid.png"), texture)
+    scenario = tmp_path / "textured.yaml"
+    scenario.write_text(
+        "extends: smoke\nname: textured\nduration_s: 0.2\n"
+        "room: {floor: {type: texture, path: grid.png, tile_m: 0.5}}\n"
+        "humans:\n"
+        "  - id: 1\n    body: {type: mannequin}\n    appearance: {texture: grid.png}\n"
+        "    motion: {type: path, waypoints: [{position: [-0.5, 0]}, {position: [0.5, 0]}]}\n"
+        "render: {samples: 2}\n",
+        encoding="utf-8",
+    )
+    ds = Dataset.open(generate(load_scenario(scenario), tmp_path / "out", GenerateOptions()).path)
+    frame = ds.read_frame("cam0", 2).astype(np.int32)
+    red_lines = (frame[..., 2] > 100) & (frame[..., 0] < 60)  # the texture's red grid
+    assert red_lines.sum() > 100
+    vis = ds.visibility()
+    assert (vis["visible_px"] > 100).all()
