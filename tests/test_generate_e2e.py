@@ -338,3 +338,16 @@ def test_textures_and_mannequins_render(tmp_path: Path) -> None:
     assert red_lines.sum() > 100
     vis = ds.visibility()
     assert (vis["visible_px"] > 100).all()
+
+
+def test_resume_never_mixes_in_another_scenarios_work(
+    long_scenario: tuple[Path, Path], tmp_path: Path
+) -> None:
+    path, _ = long_scenario
+    loaded = load_scenario(path)
+    generate(loaded, tmp_path, GenerateOptions(frames=(0, 30)))
+    changed = type(loaded)(
+        loaded.scenario.model_copy(update={"seed": 99}), loaded.source, loaded.base_dir
+    )
+    result = generate(changed, tmp_path, GenerateOptions(resume=True, frames=(0, 30)))
+    assert result.shards_kept == 0  # the first run's shard was for another scenario

@@ -1,12 +1,13 @@
 """``mhbench generate``: scenario -> render shards in Blender workers -> dataset folder.
 
 Work happens in ``<out>/.<name>.generating/``: ``dataset/`` (the dataset
-being filled), ``raw/<shard>/`` (worker outputs), ``jobs/``, ``logs/`` and
-``progress.json``. When every shard is done the ground-truth tables, the
-calibration and the manifest are written and ``dataset/`` is renamed to
-``<out>/<name>``. A run that stops leaves the work folder; ``--resume``
-skips the shards whose files still match their checksums, a run without
-it starts clean.
+being filled), ``raw/<shard>/`` (worker outputs), ``jobs/``, ``logs/``,
+``progress.json`` and ``scenario.sha256``. When every shard is done the
+ground-truth tables, the calibration and the manifest are written and
+``dataset/`` is renamed to ``<out>/<name>``. A run that stops leaves the
+work folder; ``--resume`` skips the shards whose files still match their
+checksums (and only for the very same scenario); a run without it starts
+clean.
 """
 
 from __future__ import annotations
@@ -170,23 +171,22 @@ class _Run:
     warps: dict[str, Warp]
     threads: int
     advance: Callable[[int], None]
-    converters: dict[str, Converter] = field(default_factory=dict)
+    converted: Converter | None = None
     lock: threading.Lock = field(default_factory=threading.Lock)
 
     def converter(self, raw: Path) -> Converter:
+        """The converter, made from the first worker's read-back cameras and part geometry."""
         with self.lock:
-            if "main" not in self.converters:
-                cameras = _read_back(raw, self.rcs)
-                parts = load_part_geometry(raw / "parts.npz", self.scenario)
-                self.converters["main"] = Converter(
+            if self.converted is None:
+                self.converted = Converter(
                     self.scenario,
-                    cameras,
+                    _read_back(raw, self.rcs),
                     self.warps,
                     self.writer,
-                    parts,
+                    load_part_geometry(raw / "parts.npz", self.scenario),
                     camera_order=list(self.rcs),
                 )
-            return self.converters["main"]
+            return self.converted
 
     def shard(self, shard: Shard) -> None:
         """Render, convert and record one shard."""
@@ -254,7 +254,7 @@ def _states(work: Path, n_frames: int) -> list[FrameState]:
 
 def _finalize(run: _Run, shards: list[Shard], n_frames: int, blender_version: str | None) -> Path:
     s = run.scenario
-    conv = run.converters.get("main") or run.converter(run.work / "raw" / shards[0].id)
+    conv = run.converter(run.work / "raw" / shards[0].id)
     states = _states(run.work, n_frames)
     trajectories = trajectories_table(states, s)
     vis_rows: list[dict] = []
@@ -392,12 +392,14 @@ def generate(
         raise UserInputError(f"{final} already exists; pass --overwrite to replace it")
     opts_cmd = WorkerCommand(opts.blender)
     opts_cmd.check()
-    if not opts.resume and work.exists():
-        shutil.rmtree(work)
+    identity = work / "scenario.sha256"
+    if work.exists() and not (
+        opts.resume and identity.is_file() and identity.read_text().strip() == s.content_hash()
+    ):
+        shutil.rmtree(work)  # start clean: not resuming, or another scenario's leftovers
     work.mkdir(parents=True, exist_ok=True)
+    identity.write_text(s.content_hash() + "\n", encoding="utf-8")
     progress = Progress.load(work / "progress.json", s.content_hash())
-    if not progress.done and (work / "dataset").exists():
-        shutil.rmtree(work / "dataset")
     scale = s.render.resolution_scale
     base = loaded.cameras()
     if opts.cameras is not None:
@@ -468,7 +470,7 @@ def generate(
     )
     if done < len(shards):
         return GenerateResult(work, False, done, len(shards), time.perf_counter() - start, kept)
-    timings = dict(run.converters["main"].timings) if run.converters else {}
+    timings = dict(run.converted.timings) if run.converted else {}
     timings.update(worker_timings(work / "logs"))
     path = _finalize(run, shards, len(times), _blender_version(work))
     return GenerateResult(
