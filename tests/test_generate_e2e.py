@@ -351,3 +351,21 @@ def test_resume_never_mixes_in_another_scenarios_work(
     )
     result = generate(changed, tmp_path, GenerateOptions(resume=True, frames=(0, 30)))
     assert result.shards_kept == 0  # the first run's shard was for another scenario
+
+
+def test_a_sweep_writes_one_dataset_per_variant(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from mhbench.cli import main
+
+    scenario = tmp_path / "sweep.yaml"
+    scenario.write_text(
+        LONG.replace("duration_s: 5", "duration_s: 0.4") + "sweep: {n_humans: [1, 2]}\n",
+        encoding="utf-8",
+    )
+    assert main(["generate", str(scenario), "-o", str(tmp_path / "out")]) == 0
+    out = capsys.readouterr().out
+    assert "wrote" in out and out.count("wrote") == 2
+    for name, n in (("long-n1", 1), ("long-n2", 2)):
+        ds = Dataset.open(tmp_path / "out" / name)
+        assert ds.trajectories()["target_id"].nunique() == n
