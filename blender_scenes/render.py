@@ -85,7 +85,7 @@ def _workbench_beauty(scene: bpy.types.Scene) -> None:
     shading.light = "STUDIO"
     shading.color_type = "MATERIAL"
     shading.show_shadows = False
-    scene.display.render_aa = "FXAA"  # one sample: 8x AA would cost 8 software-GL passes
+    scene.display.render_aa = "OFF"  # a preview: FXAA costs 75% more on the CPU (see benchmarks)
 
 
 def _workbench_ids(scene: bpy.types.Scene) -> None:
@@ -97,7 +97,7 @@ def _workbench_ids(scene: bpy.types.Scene) -> None:
     shading.show_cavity = False
     shading.show_object_outline = False
     shading.show_specular_highlight = False
-    scene.display.render_aa = "OFF"
+    scene.display.render_aa = "OFF"  # one id per pixel
 
 
 def _render_to(scene: bpy.types.Scene, path: Path) -> None:
