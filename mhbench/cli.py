@@ -198,6 +198,27 @@ def generate(
 
 
 @app.command()
+def trackers() -> None:
+    """List the registered tracker plug-ins and their parameters."""
+    import inspect
+
+    from mhbench.registry import tracker_entries
+
+    entries = tracker_entries()
+    if not entries:
+        typer.echo("no trackers registered (entry-point group mhbench.trackers)")
+    for name, entry in entries.items():
+        if entry.cls is None:
+            typer.echo(f"{name}  BROKEN ({entry.target}): {entry.error}")
+            continue
+        params = ", ".join(
+            k if v is inspect.Parameter.empty else f"{k}={v!r}"
+            for k, v in entry.cls.default_params().items()
+        )
+        typer.echo(f"{name}  {entry.target}  ({params})")
+
+
+@app.command()
 def verify(
     dataset: Annotated[Path, typer.Argument(help="Dataset folder.")],
 ) -> None:
