@@ -45,13 +45,16 @@ class SceneInfo:
     ``cameras``: calibration, in the order of `MultiViewFrame.images`;
     ``fps``: frames per second; ``tracking_area``: floor polygon (x, y),
     metres; ``backgrounds``: camera -> lighting state -> (H, W, 3) uint8 BGR
-    empty-scene plate, when the dataset has them.
+    empty-scene plate, when the dataset has them; ``dataset_root``: the
+    dataset folder (only baselines that check the metrics, such as
+    ``oracle``, read its ground truth).
     """
 
     cameras: tuple[Camera, ...]
     fps: float
     tracking_area: tuple[tuple[float, float], ...]
     backgrounds: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
+    dataset_root: Path | None = None
 
     @classmethod
     def from_dataset(cls, root: str | Path) -> SceneInfo:
@@ -74,6 +77,7 @@ class SceneInfo:
             fps=ds.fps,
             tracking_area=tuple((float(x), float(y)) for x, y in polygon),
             backgrounds={k: v for k, v in plates.items() if v},
+            dataset_root=ds.root,
         )
 
 
