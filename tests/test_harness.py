@@ -1,0 +1,62 @@
+"""The harness: every frame in order, each step timed, predictions and run facts written."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from tiny_dataset import N_FRAMES, write_dataset
+
+from mhbench.dataset import Dataset, read_predictions
+from mhbench.harness import run_tracker
+from mhbench.tracker import MultiViewFrame, SceneInfo, TrackedTarget, Tracker
+from mhbench.trackers.oracle import OracleTracker
+
+
+class _Recorder(Tracker):
+    name = "recorder"
+
+    def __init__(self, fail_at: int = -1) -> None:
+        self.fail_at = fail_at
+
+    def reset(self, scene: SceneInfo) -> None:
+        self.seen_: list[tuple[int, tuple[str, ...]]] = []
+
+    def step(self, frame: MultiViewFrame) -> list[TrackedTarget]:
+        if frame.index == self.fail_at:
+            raise RuntimeError("tracker exploded")
+        self.seen_.append((frame.index, frame.camera_names))
+        return [TrackedTarget(3, 0.5, 0.25, 0.9, confidence=0.7)]
+
+
+def test_oracle_run_reproduces_the_ground_truth(tmp_path: Path) -> None:
+    write_dataset(tmp_path / "ds")
+    result = run_tracker(OracleTracker(), tmp_path / "ds", tmp_path / "run")
+    pred = read_predictions(tmp_path / "run" / "predictions.csv")
+    traj = Dataset.open(tmp_path / "ds").trajectories()
+    assert pred[["frame", "target_id", "x", "y", "z"]].equals(
+        traj[["frame", "target_id", "x", "y", "z"]]
+    )
+    assert "confidence" not in pred.columns
+    assert result.n_frames == N_FRAMES and len(result.step_seconds) == N_FRAMES
+    facts = json.loads((tmp_path / "run" / "run.json").read_text())
+    assert facts["tracker"] == "oracle" and facts["params"]["noise_m"] == 0.0
+    assert len(facts["manifest_sha256"]) == 64 and facts["frames_per_second"] > 0
+    assert facts["real_time_factor"] == pytest.approx(facts["frames_per_second"] / 10.0)
+
+
+def test_every_frame_in_order_with_every_camera(tmp_path: Path) -> None:
+    write_dataset(tmp_path / "ds")
+    tracker = _Recorder()
+    run_tracker(tracker, tmp_path / "ds", tmp_path / "run")
+    assert tracker.seen_ == [(i, ("cam0", "cam1")) for i in range(N_FRAMES)]
+    pred = read_predictions(tmp_path / "run" / "predictions.csv")
+    assert pred["confidence"].tolist() == [0.7] * N_FRAMES
+
+
+def test_a_failing_tracker_leaves_no_predictions(tmp_path: Path) -> None:
+    write_dataset(tmp_path / "ds")
+    with pytest.raises(RuntimeError, match="tracker exploded"):
+        run_tracker(_Recorder(fail_at=1), tmp_path / "ds", tmp_path / "run")
+    assert not (tmp_path / "run" / "predictions.csv").exists()
