@@ -17,7 +17,7 @@ from scipy.optimize import linear_sum_assignment
 
 from mhbench.metrics.sequence import SequenceData
 
-__all__ = ["IdentityResult", "combine_identity", "identity"]
+__all__ = ["IdentityResult", "combine_identity", "global_id_mapping", "identity"]
 
 THRESHOLD = 0.5
 _FORBIDDEN = 1e10
@@ -47,10 +47,8 @@ class IdentityResult:
         return self.idtp / max(1.0, self.idtp + self.idfn)
 
 
-def identity(seq: SequenceData) -> IdentityResult:
-    """Identity counts of one sequence."""
-    if seq.num_tracker_dets == 0 or seq.num_gt_dets == 0:
-        return IdentityResult(0, seq.num_gt_dets, seq.num_tracker_dets)
+def _assignment(seq: SequenceData) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """The optimal assignment: rows, cols, the FN and FP cost matrices, and the GT detections."""
     ng, nk = seq.num_gt_ids, seq.num_tracker_ids
     together = np.zeros((ng, nk))
     gt_len = np.zeros(ng)
@@ -71,9 +69,31 @@ def identity(seq: SequenceData) -> IdentityResult:
     fp[ng:, :nk] = _FORBIDDEN
     fp[ng + np.arange(nk), np.arange(nk)] = tr_len
     rows, cols = linear_sum_assignment(fn + fp)
+    return rows, cols, fn, fp, float(gt_len.sum())
+
+
+def identity(seq: SequenceData) -> IdentityResult:
+    """Identity counts of one sequence."""
+    if seq.num_tracker_dets == 0 or seq.num_gt_dets == 0:
+        return IdentityResult(0, seq.num_gt_dets, seq.num_tracker_dets)
+    rows, cols, fn, fp, n_gt = _assignment(seq)
     idfn = int(fn[rows, cols].sum())
     idfp = int(fp[rows, cols].sum())
-    return IdentityResult(int(gt_len.sum()) - idfn, idfn, idfp)
+    return IdentityResult(int(n_gt) - idfn, idfn, idfp)
+
+
+def global_id_mapping(seq: SequenceData) -> dict[int, int]:
+    """Ground-truth id -> the predicted id the identity assignment gives it (original ids;
+    ground-truth ids left unassigned are absent)."""
+    if seq.num_tracker_dets == 0 or seq.num_gt_dets == 0:
+        return {}
+    rows, cols, _, _, _ = _assignment(seq)
+    ng, nk = seq.num_gt_ids, seq.num_tracker_ids
+    return {
+        seq.gt_id_values[r]: seq.tracker_id_values[c]
+        for r, c in zip(rows, cols, strict=True)
+        if r < ng and c < nk
+    }
 
 
 def combine_identity(results: Iterable[IdentityResult]) -> IdentityResult:

@@ -34,6 +34,10 @@ class SequenceData:
     num_gt_ids: int
     num_tracker_ids: int
     threshold_m: float
+    gt_id_values: tuple[int, ...] = ()
+    """Original ground-truth id of each renumbered id."""
+    tracker_id_values: tuple[int, ...] = ()
+    """Original predicted id of each renumbered id."""
 
     @property
     def num_frames(self) -> int:
@@ -88,4 +92,6 @@ def prepare_sequence(
         len(gt_map),
         len(tr_map),
         threshold_m,
+        tuple(int(v) for v in gt_map),
+        tuple(int(v) for v in tr_map),
     )
