@@ -197,6 +197,86 @@ def generate(
             )
 
 
+def _params(items: list[str] | None) -> dict:
+    import yaml
+
+    out = {}
+    for item in items or []:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise MhbenchError(f"--param {item!r}: expected key=value, e.g. noise_m=0.1")
+        out[key] = yaml.safe_load(value)  # numbers, booleans and strings as written
+    return out
+
+
+@app.command("eval")
+def eval_(
+    datasets: Annotated[list[Path], typer.Argument(help="Dataset folders.")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Results folder.")],
+    tracker: Annotated[str | None, typer.Option(help="Registered tracker name.")] = None,
+    param: Annotated[list[str] | None, typer.Option(help="Tracker parameter key=value.")] = None,
+    tracker_cmd: Annotated[
+        str | None, typer.Option(help="Out-of-process tracker: 'CMD {dataset} {output}'.")
+    ] = None,
+    timeout: Annotated[float, typer.Option(help="Seconds allowed to --tracker-cmd.")] = 3600.0,
+    threshold: Annotated[float, typer.Option(help="Matching distance, metres.")] = 0.5,
+) -> None:
+    """Run a tracker on datasets and score it (CLEAR MOT, Identity, HOTA, per-axis errors)."""
+    from mhbench.evaluate import run_tracker_command, score_predictions, write_score
+
+    if (tracker is None) == (tracker_cmd is None):
+        raise MhbenchError(
+            "give exactly one of --tracker NAME and --tracker-cmd 'CMD {dataset} {output}'"
+        )
+    failed = []
+    for ds in datasets:
+        out = output / ds.name
+        try:
+            if tracker is not None:
+                from mhbench.harness import run_tracker
+                from mhbench.registry import load_tracker
+
+                result = run_tracker(load_tracker(tracker, **_params(param)), ds, out)
+                predictions = out / "predictions.csv"
+                speed = f", {result.frames_per_second:.1f} frames/s"
+            else:
+                predictions = run_tracker_command(tracker_cmd, ds, out, timeout)
+                speed = ""
+            score = score_predictions(ds, predictions, threshold)
+        except MhbenchError as exc:
+            failed.append(f"{ds}: {exc}")
+            typer.echo(f"failed: {ds}: {exc}", err=True)
+            continue
+        write_score(score, out, tracker or "tracker-cmd")
+        s = score.summary()
+        typer.echo(
+            f"{ds.name}: MOTA {s['MOTA']:.3f}, IDF1 {s['IDF1']:.3f}, HOTA {s['HOTA']:.3f}{speed}"
+        )
+    if failed:
+        raise MhbenchError(
+            f"{len(failed)} of {len(datasets)} runs failed; the others are in {output}"
+        )
+
+
+@app.command()
+def score(
+    predictions: Annotated[Path, typer.Argument(help="predictions.csv made elsewhere.")],
+    dataset: Annotated[Path, typer.Option(help="The dataset it was made on.")],
+    output: Annotated[
+        Path | None, typer.Option("-o", "--output", help="Write results here.")
+    ] = None,
+    threshold: Annotated[float, typer.Option(help="Matching distance, metres.")] = 0.5,
+) -> None:
+    """Score a predictions file against a dataset."""
+    from mhbench.evaluate import score_predictions, write_score
+
+    result = score_predictions(dataset, predictions, threshold)
+    if output is not None:
+        write_score(result, output, predictions.stem)
+    for key, value in result.summary().items():
+        typer.echo(f"{key}: {value:.6g}")
+
+
 @app.command()
 def trackers() -> None:
     """List the registered tracker plug-ins and their parameters."""

@@ -1,0 +1,95 @@
+"""mhbench eval / score: run, score and write results; out-of-process trackers."""
+
+from __future__ import annotations
+
+import json
+import sys
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from tiny_dataset import write_dataset
+
+from mhbench.cli import main
+from mhbench.errors import UserInputError
+from mhbench.evaluate import score_predictions
+
+
+@pytest.fixture
+def dataset(tmp_path: Path) -> Path:
+    write_dataset(tmp_path / "ds")
+    return tmp_path / "ds"
+
+
+def test_oracle_scores_perfectly(
+    dataset: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    assert main(["eval", str(dataset), "--tracker", "oracle", "-o", str(tmp_path / "res")]) == 0
+    assert "ds: MOTA 1.000, IDF1 1.000, HOTA 1.000" in capsys.readouterr().out
+    results = json.loads((tmp_path / "res" / "ds" / "results.json").read_text())
+    assert results["clear"]["idsw"] == 0 and results["clear"]["mota"] == 1.0
+    assert results["axis_errors"]["overall"]["x"]["rmse"] == 0.0
+    summary = pd.read_csv(tmp_path / "res" / "ds" / "summary.csv")
+    assert summary.loc[0, "run"] == "oracle" and summary.loc[0, "IDF1"] == 1.0
+
+
+def test_noise_parameters_move_the_scores(dataset: Path, tmp_path: Path) -> None:
+    args = ["eval", str(dataset), "--tracker", "oracle", "-o", str(tmp_path / "res")]
+    assert main([*args, "--param", "noise_m=0.2", "--param", "seed=3"]) == 0
+    results = json.loads((tmp_path / "res" / "ds" / "results.json").read_text())
+    assert results["clear"]["motp_m"] > 0.0
+    assert main([*args, "--param", "noise"]) == 2
+
+
+def test_out_of_process_tracker(dataset: Path, tmp_path: Path) -> None:
+    script = tmp_path / "tracker.py"
+    script.write_text(
+        "import sys, pandas as pd\n"
+        "ds, out = sys.argv[1], sys.argv[2]\n"
+        "t = pd.read_csv(ds + '/ground_truth/trajectories.csv')\n"
+        "t[['frame', 'target_id', 'x', 'y', 'z']].to_csv(out, index=False)\n",
+        encoding="utf-8",
+    )
+    cmd = f"{sys.executable} {script} {{dataset}} {{output}}"
+    assert main(["eval", str(dataset), "--tracker-cmd", cmd, "-o", str(tmp_path / "res")]) == 0
+    assert (tmp_path / "res" / "ds" / "results.json").is_file()
+
+
+def test_failing_tracker_command_is_reported(
+    dataset: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    cmd = f"{sys.executable} -c \"import sys; sys.exit('no luck')\""
+    assert main(["eval", str(dataset), "--tracker-cmd", cmd, "-o", str(tmp_path / "res")]) == 2
+    err = capsys.readouterr().err
+    assert "exited with status 1" in err and "no luck" in err
+    slow = f'{sys.executable} -c "import time; time.sleep(5)"'
+    assert (
+        main(
+            [
+                "eval",
+                str(dataset),
+                "--tracker-cmd",
+                slow,
+                "--timeout",
+                "0.5",
+                "-o",
+                str(tmp_path / "res"),
+            ]
+        )
+        == 2
+    )
+    assert "timed out after 0.5 s" in capsys.readouterr().err
+
+
+def test_bad_predictions_are_refused_with_rows(
+    dataset: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    bad = tmp_path / "pred.csv"
+    bad.write_text("frame,target_id,x,y,z\n0,1,0.0,0.0,0.9\n0,1,1.0,0.0,0.9\n1,2,nan,0,0\n")
+    assert main(["score", str(bad), "--dataset", str(dataset)]) == 2
+    err = capsys.readouterr().err
+    assert "duplicate key" in err and "line 3" in err and "line 4" in err
+    late = tmp_path / "late.csv"
+    late.write_text("frame,target_id,x,y,z\n99,1,0.0,0.0,0.9\n")
+    with pytest.raises(UserInputError, match=r"frames outside 0\.\.2"):
+        score_predictions(dataset, late)
