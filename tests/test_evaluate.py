@@ -93,3 +93,37 @@ def test_bad_predictions_are_refused_with_rows(
     late.write_text("frame,target_id,x,y,z\n99,1,0.0,0.0,0.9\n")
     with pytest.raises(UserInputError, match=r"frames outside 0\.\.2"):
         score_predictions(dataset, late)
+
+
+def test_a_raising_tracker_is_recorded_and_the_others_go_on(
+    dataset: Path,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    from mhbench.trackers.oracle import OracleTracker
+
+    write_dataset(tmp_path / "second")
+    calls = []
+
+    def step(self, frame):
+        calls.append(frame.index)
+        if len(calls) == 2:
+            raise RuntimeError("lost the plot")
+        return []
+
+    monkeypatch.setattr(OracleTracker, "step", step)
+    args = [
+        "eval",
+        str(dataset),
+        str(tmp_path / "second"),
+        "--tracker",
+        "oracle",
+        "-o",
+        str(tmp_path / "res"),
+    ]
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "tracker 'oracle' raised RuntimeError: lost the plot" in err
+    assert "1 of 2 runs failed" in err
+    assert (tmp_path / "res" / "second" / "results.json").is_file()
