@@ -5,24 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
-from test_metrics_clear import _random_sequence
+from metric_sequences import random_sequence, trackeval_data
 
 from mhbench.metrics import combine_hota, hota, prepare_sequence
 
 trackeval_hota = pytest.importorskip("trackeval.metrics.hota")
-
-
-def _data(seq) -> dict:
-    return {
-        "num_timesteps": seq.num_frames,
-        "num_gt_ids": seq.num_gt_ids,
-        "num_tracker_ids": seq.num_tracker_ids,
-        "num_gt_dets": seq.num_gt_dets,
-        "num_tracker_dets": seq.num_tracker_dets,
-        "gt_ids": list(seq.gt_ids),
-        "tracker_ids": list(seq.tracker_ids),
-        "similarity_scores": list(seq.similarity),
-    }
 
 
 def _compare(got, want: dict) -> None:
@@ -48,17 +35,17 @@ def _compare(got, want: dict) -> None:
 
 @pytest.mark.parametrize("seed", range(40))
 def test_equals_trackeval(seed: int) -> None:
-    seq = prepare_sequence(*_random_sequence(np.random.default_rng(seed)), 40)
+    seq = prepare_sequence(*random_sequence(np.random.default_rng(seed)), 40)
     metric = trackeval_hota.HOTA()
-    _compare(hota(seq), metric.eval_sequence(_data(seq)))
+    _compare(hota(seq), metric.eval_sequence(trackeval_data(seq)))
 
 
 def test_combining_and_empty_sequences_equal_trackeval() -> None:
     rng = np.random.default_rng(11)
-    seqs = [prepare_sequence(*_random_sequence(rng), 40) for _ in range(3)]
-    gt, _ = _random_sequence(rng)
+    seqs = [prepare_sequence(*random_sequence(rng), 40) for _ in range(3)]
+    gt, _ = random_sequence(rng)
     seqs.append(prepare_sequence(gt, pd.DataFrame(columns=gt.columns), 40))  # nothing predicted
     metric = trackeval_hota.HOTA()
-    per = {i: metric.eval_sequence(_data(s)) for i, s in enumerate(seqs)}
+    per = {i: metric.eval_sequence(trackeval_data(s)) for i, s in enumerate(seqs)}
     _compare(hota(seqs[-1]), per[3])
     _compare(combine_hota(hota(s) for s in seqs), metric.combine_sequences(per))

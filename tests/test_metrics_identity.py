@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
-from test_metrics_clear import _random_sequence
+from metric_sequences import random_sequence, trackeval_data
 
 from mhbench.metrics import combine_identity, identity, prepare_sequence
 
@@ -13,18 +13,8 @@ trackeval_identity = pytest.importorskip("trackeval.metrics.identity")
 
 
 def _trackeval(seq) -> tuple:
-    data = {
-        "num_timesteps": seq.num_frames,
-        "num_gt_ids": seq.num_gt_ids,
-        "num_tracker_ids": seq.num_tracker_ids,
-        "num_gt_dets": seq.num_gt_dets,
-        "num_tracker_dets": seq.num_tracker_dets,
-        "gt_ids": list(seq.gt_ids),
-        "tracker_ids": list(seq.tracker_ids),
-        "similarity_scores": list(seq.similarity),
-    }
     metric = trackeval_identity.Identity({"THRESHOLD": 0.5, "PRINT_CONFIG": False})
-    return metric, metric.eval_sequence(data)
+    return metric, metric.eval_sequence(trackeval_data(seq))
 
 
 FIELDS = {
@@ -39,7 +29,7 @@ FIELDS = {
 
 @pytest.mark.parametrize("seed", range(40))
 def test_equals_trackeval(seed: int) -> None:
-    seq = prepare_sequence(*_random_sequence(np.random.default_rng(seed)), 40)
+    seq = prepare_sequence(*random_sequence(np.random.default_rng(seed)), 40)
     _, want = _trackeval(seq)
     got = identity(seq)
     for theirs, ours in FIELDS.items():
@@ -48,7 +38,7 @@ def test_equals_trackeval(seed: int) -> None:
 
 def test_combining_equals_trackeval() -> None:
     rng = np.random.default_rng(7)
-    seqs = [prepare_sequence(*_random_sequence(rng), 40) for _ in range(4)]
+    seqs = [prepare_sequence(*random_sequence(rng), 40) for _ in range(4)]
     per = {}
     for i, s in enumerate(seqs):
         metric, per[i] = _trackeval(s)
