@@ -8,6 +8,7 @@ from mhbench.metrics.identity import (
     combine_identity,
     global_id_mapping,
     identity,
+    identity_and_mapping,
 )
 from mhbench.metrics.sequence import SequenceData, prepare_sequence, similarity_from_distance
 
@@ -27,6 +28,7 @@ __all__ = [
     "global_id_mapping",
     "hota",
     "identity",
+    "identity_and_mapping",
     "prepare_sequence",
     "similarity_from_distance",
 ]

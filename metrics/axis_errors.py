@@ -57,9 +57,15 @@ class AxisErrors:
     """Ground-truth id -> predicted id used."""
 
 
-def axis_errors(seq: SequenceData, gt: pd.DataFrame, pred: pd.DataFrame) -> AxisErrors:
-    """Errors in X, Y, Z of the mapped predictions; ``gt``/``pred``: ``frame, target_id, x, y, z``."""
-    mapping = global_id_mapping(seq)
+def axis_errors(
+    seq: SequenceData, gt: pd.DataFrame, pred: pd.DataFrame, mapping: dict[int, int] | None = None
+) -> AxisErrors:
+    """Errors in X, Y, Z of the mapped predictions; ``gt``/``pred``: ``frame, target_id, x, y, z``.
+
+    ``mapping`` (ground-truth id -> predicted id) defaults to `global_id_mapping`;
+    pass it when the identity assignment is already solved.
+    """
+    mapping = global_id_mapping(seq) if mapping is None else mapping
     axes = ("x", "y", "z")
     if not mapping:
         none = {a: AxisStats.of(np.zeros(0)) for a in axes}

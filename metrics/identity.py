@@ -17,7 +17,13 @@ from scipy.optimize import linear_sum_assignment
 
 from mhbench.metrics.sequence import SequenceData
 
-__all__ = ["IdentityResult", "combine_identity", "global_id_mapping", "identity"]
+__all__ = [
+    "IdentityResult",
+    "combine_identity",
+    "global_id_mapping",
+    "identity",
+    "identity_and_mapping",
+]
 
 THRESHOLD = 0.5
 _FORBIDDEN = 1e10
@@ -72,28 +78,31 @@ def _assignment(seq: SequenceData) -> tuple[np.ndarray, np.ndarray, np.ndarray, 
     return rows, cols, fn, fp, float(gt_len.sum())
 
 
-def identity(seq: SequenceData) -> IdentityResult:
-    """Identity counts of one sequence."""
+def identity_and_mapping(seq: SequenceData) -> tuple[IdentityResult, dict[int, int]]:
+    """Identity counts and the assignment behind them: ground-truth id -> predicted id
+    (original ids; ground-truth ids left unassigned are absent). One Hungarian solve."""
     if seq.num_tracker_dets == 0 or seq.num_gt_dets == 0:
-        return IdentityResult(0, seq.num_gt_dets, seq.num_tracker_dets)
+        return IdentityResult(0, seq.num_gt_dets, seq.num_tracker_dets), {}
     rows, cols, fn, fp, n_gt = _assignment(seq)
     idfn = int(fn[rows, cols].sum())
     idfp = int(fp[rows, cols].sum())
-    return IdentityResult(int(n_gt) - idfn, idfn, idfp)
-
-
-def global_id_mapping(seq: SequenceData) -> dict[int, int]:
-    """Ground-truth id -> the predicted id the identity assignment gives it (original ids;
-    ground-truth ids left unassigned are absent)."""
-    if seq.num_tracker_dets == 0 or seq.num_gt_dets == 0:
-        return {}
-    rows, cols, _, _, _ = _assignment(seq)
     ng, nk = seq.num_gt_ids, seq.num_tracker_ids
-    return {
+    mapping = {
         seq.gt_id_values[r]: seq.tracker_id_values[c]
         for r, c in zip(rows, cols, strict=True)
         if r < ng and c < nk
     }
+    return IdentityResult(int(n_gt) - idfn, idfn, idfp), mapping
+
+
+def identity(seq: SequenceData) -> IdentityResult:
+    """Identity counts of one sequence."""
+    return identity_and_mapping(seq)[0]
+
+
+def global_id_mapping(seq: SequenceData) -> dict[int, int]:
+    """Ground-truth id -> the predicted id the identity assignment gives it."""
+    return identity_and_mapping(seq)[1]
 
 
 def combine_identity(results: Iterable[IdentityResult]) -> IdentityResult:

@@ -66,7 +66,7 @@ def score_predictions(
     space: Literal["ground_plane", "3d"] = "ground_plane",
 ) -> Score:
     """Score a predictions table (validated with row numbers first) against a dataset."""
-    from mhbench.metrics import axis_errors, clear, hota, identity, prepare_sequence
+    from mhbench.metrics import axis_errors, clear, hota, identity_and_mapping, prepare_sequence
 
     ds = Dataset.open(dataset)
     pred = predictions if isinstance(predictions, pd.DataFrame) else read_predictions(predictions)
@@ -78,14 +78,16 @@ def score_predictions(
         )
     gt = ds.trajectories()[["frame", "target_id", "x", "y", "z"]]
     seq = prepare_sequence(gt, pred, ds.n_frames, threshold_m, space)
+    ids, mapping = identity_and_mapping(seq)  # one assignment for IDF1 and the axis errors
+    cols = ["frame", "target_id", "x", "y", "z"]
     return Score(
         str(ds.root),
         threshold_m,
         space,
         clear(seq),
-        identity(seq),
+        ids,
         hota(seq),
-        axis_errors(seq, gt, pred[["frame", "target_id", "x", "y", "z"]]),
+        axis_errors(seq, gt, pred[cols], mapping),
     )
 
 

@@ -24,8 +24,18 @@ from mhbench.scenario.lights import AreaLight, PointLight, SpotLight, SunLight, 
 from mhbench.scenario.motion import Track
 from mhbench.scenario.occluders import MovingBox, RobotArm, StaticBox
 from mhbench.scenario.render import Render
+from mhbench.scenario.room import Furniture
 
-__all__ = ["PassIndex", "Shard", "light_weights", "scene_job", "shard_job"]
+__all__ = [
+    "PassIndex",
+    "Shard",
+    "light_factors",
+    "light_level",
+    "light_weights",
+    "nominal_energy",
+    "scene_job",
+    "shard_job",
+]
 
 JOB_FORMAT = "mhbench-render-job"
 JOB_VERSION = 1
@@ -83,34 +93,25 @@ def _interp_keys(times: np.ndarray, key_times: Sequence[float], values: np.ndarr
     return np.column_stack([np.interp(times, kt, values[:, j]) for j in range(values.shape[1])])
 
 
+def _static_box(box: Furniture | StaticBox, base_dir: Path) -> dict[str, Any]:
+    """A box standing on the floor (furniture or a static occluder); not a target."""
+    return {
+        "name": box.name,
+        "size": list(box.size),
+        "position": [*box.position, 0.0],
+        "yaw": _yaw(box.yaw_deg),
+        "material": _material(box.material, base_dir),
+        "pass_index": 0,
+    }
+
+
 def _occluders(s: Scenario, times: np.ndarray, base_dir: Path) -> dict[str, list[dict[str, Any]]]:
     frames = list(range(len(times)))
-    boxes: list[dict[str, Any]] = []
-    for i, f in enumerate(s.room.furniture):
-        boxes.append(
-            {
-                "name": f.name,
-                "size": list(f.size),
-                "position": [*f.position, 0.0],
-                "yaw": _yaw(f.yaw_deg),
-                "material": _material(f.material, base_dir),
-                "pass_index": 0,
-            }
-        )
-        del i
+    boxes = [_static_box(f, base_dir) for f in s.room.furniture]
     moving, robots = [], []
     for k, o in enumerate(s.occluders):
         if isinstance(o, StaticBox):
-            boxes.append(
-                {
-                    "name": o.name,
-                    "size": list(o.size),
-                    "position": [*o.position, 0.0],
-                    "yaw": _yaw(o.yaw_deg),
-                    "material": _material(o.material, base_dir),
-                    "pass_index": 0,
-                }
-            )
+            boxes.append(_static_box(o, base_dir))
         elif isinstance(o, MovingBox):
             kt = [p.time_s for p in o.path]
             loc = _interp_keys(times, kt, np.array([p.position for p in o.path]))
@@ -151,18 +152,38 @@ def light_weights(s: Scenario) -> np.ndarray:
     )
 
 
+def nominal_energy(light: Any) -> float:
+    """The light's Blender energy at factor 1: watts, or a sun's strength in W/m^2."""
+    return light.strength if isinstance(light, SunLight) else light.power_w
+
+
+def light_factors(s: Scenario, times: np.ndarray) -> np.ndarray:
+    """(n_lights, n_times) scheduled power factors; each light's random levels are
+    seeded with ``[seed, 1000 + light index]``."""
+    return np.array(
+        [
+            power_factor(
+                lt.schedule, s.duration_s, times, np.random.default_rng([s.seed, 1_000 + i])
+            )
+            for i, lt in enumerate(s.lights)
+        ]
+    ).reshape(len(s.lights), len(times))
+
+
+def light_level(s: Scenario, factors: np.ndarray) -> np.ndarray:
+    """(n,) total light power over nominal, from (n_lights, n) factors (`light_weights`)."""
+    weights = light_weights(s)
+    return weights @ factors / max(weights.sum(), 1e-12)
+
+
 def _lights(s: Scenario, times: np.ndarray) -> list[dict[str, Any]]:
     out = []
     frames = list(range(len(times)))
-    for i, lt in enumerate(s.lights):
-        rng = np.random.default_rng([s.seed, 1_000 + i])
-        factor = power_factor(lt.schedule, s.duration_s, times, rng)
+    for lt, factor in zip(s.lights, light_factors(s, times), strict=True):
         spec: dict[str, Any] = {"name": lt.name, "type": lt.type, "color": list(lt.color)}
         if isinstance(lt, SunLight):
-            nominal = lt.strength
             spec.update(direction=list(lt.direction), angle=math.radians(lt.angle_deg))
         else:
-            nominal = lt.power_w
             spec["position"] = list(lt.position)
         if isinstance(lt, PointLight):
             spec["radius_m"] = lt.radius_m
@@ -178,7 +199,7 @@ def _lights(s: Scenario, times: np.ndarray) -> list[dict[str, Any]]:
                 (0.0, 0.0, -1.0) if lt.look_at is None else np.subtract(lt.look_at, lt.position)
             )
             spec.update(size=list(lt.size), direction=list(direction))
-        spec["keys"] = {"frames": frames, "energy": (nominal * factor).tolist()}
+        spec["keys"] = {"frames": frames, "energy": (nominal_energy(lt) * factor).tolist()}
         out.append(spec)
     return out
 

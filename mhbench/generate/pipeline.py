@@ -36,7 +36,14 @@ from mhbench.generate.ground_truth import (
     lighting_condition,
     trajectories_table,
 )
-from mhbench.generate.job import Shard, light_weights, scene_job, shard_job
+from mhbench.generate.job import (
+    Shard,
+    light_factors,
+    light_level,
+    nominal_energy,
+    scene_job,
+    shard_job,
+)
 from mhbench.generate.passes import Warp
 from mhbench.generate.progress import Progress
 from mhbench.generate.shards import plan_shards
@@ -105,14 +112,7 @@ def _apply_options(s: Scenario, opts: GenerateOptions) -> Scenario:
 
 def _plates(s: Scenario, times: np.ndarray) -> list[tuple[str, int]]:
     """One empty-scene plate per lighting condition, at the first frame that has it."""
-    from mhbench.scenario.lights import power_factor
-
-    weights = light_weights(s)
-    level = np.zeros(len(times))
-    for i, lt in enumerate(s.lights):
-        rng = np.random.default_rng([s.seed, 1_000 + i])
-        level += weights[i] * power_factor(lt.schedule, s.duration_s, times, rng)
-    level /= max(weights.sum(), 1e-12)
+    level = light_level(s, light_factors(s, times))
     plates: dict[str, int] = {}
     for f, value in enumerate(level):
         plates.setdefault(lighting_condition(float(value), s.outputs.lighting_thresholds), f)
@@ -264,15 +264,17 @@ def _finalize(run: _Run, shards: list[Shard], n_frames: int, blender_version: st
         vis_rows += data["visibility"]
         mean_rows += data["mean_v"]
     visibility = pd.DataFrame(vis_rows)
-    weights = light_weights(s)
-    nominal = {
-        lt.name: (w, lt.strength if lt.type == "sun" else lt.power_w)
-        for lt, w in zip(s.lights, weights, strict=True)
-    }
-    levels = []
-    for st in states:
-        total = sum(w * st.lights[name] / nom for name, (w, nom) in nominal.items() if nom > 0)
-        levels.append(total / max(weights.sum(), 1e-12))
+    # The same level as planned, from the energies Blender actually held.
+    read_back = np.array(
+        [
+            [
+                st.lights[lt.name] / nominal_energy(lt) if nominal_energy(lt) > 0 else 0.0
+                for st in states
+            ]
+            for lt in s.lights
+        ]
+    ).reshape(len(s.lights), len(states))
+    levels = light_level(s, read_back).tolist()
     conditions = [lighting_condition(v, s.outputs.lighting_thresholds) for v in levels]
     lighting = pd.DataFrame(
         [
