@@ -236,15 +236,7 @@ def eval_(
                 from mhbench.harness import run_tracker
                 from mhbench.registry import load_tracker
 
-                instance = load_tracker(tracker, **_params(param))
-                try:
-                    result = run_tracker(instance, ds, out)
-                except MhbenchError:
-                    raise
-                except Exception as exc:  # the tracker's own failure: recorded, others go on
-                    raise MhbenchError(
-                        f"tracker {tracker!r} raised {type(exc).__name__}: {exc}"
-                    ) from None
+                result = run_tracker(load_tracker(tracker, **_params(param)), ds, out)
                 predictions = out / "predictions.csv"
                 speed = f", {result.frames_per_second:.1f} frames/s"
             else:

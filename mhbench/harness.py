@@ -21,12 +21,17 @@ import pandas as pd
 
 from mhbench.dataset import Dataset, MultiViewFrame, write_predictions
 from mhbench.dataset.atomic import atomic_write_bytes
+from mhbench.errors import MhbenchError
 from mhbench.tracker import SceneInfo, Tracker
 
-__all__ = ["RunResult", "run_tracker"]
+__all__ = ["RunResult", "TrackerFailed", "run_tracker"]
 
 PREFETCH = 2
 """Frames decoded ahead of the tracker."""
+
+
+class TrackerFailed(MhbenchError):
+    """The tracker itself raised; the message names it, the exception and the frame."""
 
 
 @dataclass(frozen=True)
@@ -79,12 +84,23 @@ def run_tracker(tracker: Tracker, dataset: str | Path, out_dir: str | Path) -> R
     ds = Dataset.open(dataset)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    tracker.reset(SceneInfo.from_dataset(ds.root))
+    label = getattr(type(tracker), "name", type(tracker).__name__)
+    try:
+        tracker.reset(SceneInfo.from_dataset(ds.root))
+    except Exception as exc:
+        raise TrackerFailed(
+            f"tracker {label!r} raised {type(exc).__name__}: {exc} (in reset)"
+        ) from exc
     rows: list[tuple[int, int, float, float, float, float]] = []
     seconds: list[float] = []
     for frame in _prefetch(ds):
         t0 = time.perf_counter()
-        targets = tracker.step(frame)
+        try:
+            targets = tracker.step(frame)
+        except Exception as exc:
+            raise TrackerFailed(
+                f"tracker {label!r} raised {type(exc).__name__}: {exc} (at frame {frame.index})"
+            ) from exc
         seconds.append(time.perf_counter() - t0)
         rows.extend(
             (
@@ -102,7 +118,7 @@ def run_tracker(tracker: Tracker, dataset: str | Path, out_dir: str | Path) -> R
         df = df.drop(columns="confidence")
     write_predictions(df, out / "predictions.csv")
     result = RunResult(
-        tracker=getattr(type(tracker), "name", type(tracker).__name__),
+        tracker=label,
         params=tracker.get_params(),
         dataset=str(ds.root),
         manifest_sha256=hashlib.sha256((ds.root / "manifest.json").read_bytes()).hexdigest(),

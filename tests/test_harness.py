@@ -9,7 +9,7 @@ import pytest
 from tiny_dataset import N_FRAMES, write_dataset
 
 from mhbench.dataset import Dataset, read_predictions
-from mhbench.harness import run_tracker
+from mhbench.harness import TrackerFailed, run_tracker
 from mhbench.tracker import MultiViewFrame, SceneInfo, TrackedTarget, Tracker
 from mhbench.trackers.oracle import OracleTracker
 
@@ -57,6 +57,6 @@ def test_every_frame_in_order_with_every_camera(tmp_path: Path) -> None:
 
 def test_a_failing_tracker_leaves_no_predictions(tmp_path: Path) -> None:
     write_dataset(tmp_path / "ds")
-    with pytest.raises(RuntimeError, match="tracker exploded"):
+    with pytest.raises(TrackerFailed, match=r"RuntimeError: tracker exploded \(at frame 1\)"):
         run_tracker(_Recorder(fail_at=1), tmp_path / "ds", tmp_path / "run")
     assert not (tmp_path / "run" / "predictions.csv").exists()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import json
 import threading
 import time
@@ -32,6 +33,13 @@ def load_part_geometry(path: Path, scenario: Scenario) -> dict[int, list[np.ndar
                 k += 1
             out[h.id] = parts
     return out
+
+
+@functools.lru_cache(maxsize=8)
+def _state(path: Path, mtime_ns: int) -> FrameState:
+    """A frame's read-back scene, parsed once for all its cameras (``mtime_ns`` keys the
+    cache, so a state file rewritten by a later run is read again)."""
+    return FrameState.from_json(json.loads(path.read_text(encoding="utf-8")))
 
 
 def _encode_png16(labels: np.ndarray) -> bytes:
@@ -95,7 +103,7 @@ class Converter:
         t0 = self._add("write_image_s", t0)
         mean_v = float(image.max(axis=2).mean())
         labels = self.warps[camera].labels(raw.index)
-        state = FrameState.from_json(json.loads(state_path.read_text(encoding="utf-8")))
+        state = _state(state_path, state_path.stat().st_mtime_ns)
         cam = self.cameras[camera]
         rows = [  # a row per camera for every target in the scene at this frame
             visibility_row(frame, cam, h, PassIndex.human(i), labels, self.parts[h.target_id])
