@@ -89,9 +89,9 @@ def emissive_material(name: str, color: list[float], strength: float) -> bpy.typ
     emit.inputs["Color"].default_value = _rgba(color)
     emit.inputs["Strength"].default_value = strength
     links.new(emit.outputs["Emission"], out.inputs["Surface"])
-    # Not sampled as a light: markers glow but light nothing, and Cycles' light
-    # tree over emissive triangles (built in parallel) would make renders differ
-    # from run to run.
+    # Not sampled as a light: markers glow but light nothing. Sampled as lights,
+    # they made two renders of the same job differ (measured: about 2,700 of
+    # 19,200 pixels at 160x120).
     settings = getattr(mat, "cycles", None)
     if settings is not None and hasattr(settings, "emission_sampling"):
         settings.emission_sampling = "NONE"

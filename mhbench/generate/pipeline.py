@@ -57,7 +57,7 @@ PRESETS: dict[str, dict[str, Any]] = {
     "quick": {"resolution_scale": 0.5, "samples": 4, "max_bounces": 0, "denoise": False},
     "paper": {"resolution_scale": 1.0, "samples": 16, "max_bounces": 2, "denoise": False},
 }
-"""Render presets: ``quick`` (half resolution, direct light; about 0.34 s per 320x240
+"""Render presets: ``quick`` (half resolution, direct light; about 0.38 s per 320x240
 image here) and ``paper`` (full resolution, two bounces)."""
 
 

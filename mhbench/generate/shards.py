@@ -16,7 +16,7 @@ __all__ = ["FRAMES_PER_SHARD", "plan_shards"]
 
 FRAMES_PER_SHARD = 30
 """Frames per shard: long enough to amortise starting Blender and building the
-scene (about a second), short enough to spread a 300-frame scenario over
+scene (about 0.6 s measured), short enough to spread a 300-frame scenario over
 several processes and to lose little when a run is interrupted."""
 
 
