@@ -160,7 +160,6 @@ def _check_close(got: Camera, want: Camera) -> None:
 class _Run:
     """State shared by the shard threads of one generation."""
 
-    loaded: LoadedScenario
     scenario: Scenario
     work: Path
     writer: DatasetWriter
@@ -435,7 +434,6 @@ def generate(
     workers = max(1, opts.workers)
     threads = max(1, (_cpu_count() // workers)) if workers > 1 else None
     run = _Run(
-        loaded,
         s,
         work,
         writer,
