@@ -19,7 +19,7 @@ own way, so its IDSW and Frag may differ (not compared here).
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -27,7 +27,7 @@ from scipy.optimize import linear_sum_assignment
 
 from mhbench.metrics.sequence import SequenceData
 
-__all__ = ["ClearResult", "clear", "combine_clear"]
+__all__ = ["ClearResult", "clear", "clear_matches", "combine_clear"]
 
 THRESHOLD = 0.5
 _EPS = np.finfo("float").eps
@@ -83,6 +83,32 @@ class ClearResult:
         return self.tp / max(1.0, self.tp + self.fp)
 
 
+def _frame_matches(seq: SequenceData) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """Per frame, the matched (row indices into ``gt_ids[t]``, column indices into
+    ``tracker_ids[t]``) under TrackEval's CLEAR rules (see the module docstring)."""
+    none = np.zeros(0, dtype=np.int64)
+    prev_frame = np.full(seq.num_gt_ids, np.nan)  # previous frame with predictions
+    for g, k, sim in zip(seq.gt_ids, seq.tracker_ids, seq.similarity, strict=True):
+        if len(g) == 0 or len(k) == 0:
+            yield none, none
+            continue
+        score = 1000.0 * (k[None, :] == prev_frame[g][:, None]) + sim
+        score[sim < THRESHOLD - _EPS] = 0.0
+        rows, cols = linear_sum_assignment(-score)
+        ok = score[rows, cols] > _EPS
+        rows, cols = rows[ok], cols[ok]
+        prev_frame[:] = np.nan
+        prev_frame[g[rows]] = k[cols]
+        yield rows, cols
+
+
+def clear_matches(seq: SequenceData) -> tuple[np.ndarray, ...]:
+    """The CLEAR matching of every frame: ``matches[t]`` (m, 2) int, pairs of (index into
+    ``seq.gt_ids[t]``, index into ``seq.tracker_ids[t]``); what the occlusion-recovery and
+    lighting metrics read (ids: ``seq.gt_ids[t][matches[t][:, 0]]``)."""
+    return tuple(np.stack([rows, cols], axis=1) for rows, cols in _frame_matches(seq))
+
+
 def clear(seq: SequenceData) -> ClearResult:
     """CLEAR MOT counts of one sequence."""
     n = seq.num_gt_ids
@@ -92,7 +118,7 @@ def clear(seq: SequenceData) -> ClearResult:
     matched = np.zeros(n)
     starts = np.zeros(n)
     last_match = np.full(n, np.nan)  # any frame before: for IDSW
-    prev_frame = np.full(n, np.nan)  # previous frame with predictions: for matching and Frag
+    tracked = np.zeros(n, dtype=bool)  # matched in the previous frame with predictions: Frag
     if seq.num_tracker_dets == 0 or seq.num_gt_dets == 0:
         return ClearResult(
             0,
@@ -107,29 +133,23 @@ def clear(seq: SequenceData) -> ClearResult:
             seq.num_frames,
             seq.threshold_m,
         )
-    for g, k, sim in zip(seq.gt_ids, seq.tracker_ids, seq.similarity, strict=True):
+    frames = zip(_frame_matches(seq), seq.gt_ids, seq.tracker_ids, seq.similarity, strict=True)
+    for (rows, cols), g, k, sim in frames:
         if len(g) == 0:
             fp += len(k)
             continue
+        present[g] += 1
         if len(k) == 0:
             fn += len(g)
-            present[g] += 1
             continue
-        score = 1000.0 * (k[None, :] == prev_frame[g][:, None]) + sim
-        score[sim < THRESHOLD - _EPS] = 0.0
-        rows, cols = linear_sum_assignment(-score)
-        ok = score[rows, cols] > _EPS
-        rows, cols = rows[ok], cols[ok]
         gm, km = g[rows], k[cols]
         before = last_match[gm]
         idsw += int(np.sum(~np.isnan(before) & (km != before)))
-        present[g] += 1
         matched[gm] += 1
-        untracked = np.isnan(prev_frame)
         last_match[gm] = km
-        prev_frame[:] = np.nan
-        prev_frame[gm] = km
-        starts += untracked & ~np.isnan(prev_frame)
+        starts[gm] += ~tracked[gm]
+        tracked[:] = False
+        tracked[gm] = True
         tp += len(gm)
         fn += len(g) - len(gm)
         fp += len(k) - len(gm)

@@ -218,40 +218,69 @@ def eval_(
     tracker_cmd: Annotated[
         str | None, typer.Option(help="Out-of-process tracker: 'CMD {dataset} {output}'.")
     ] = None,
-    timeout: Annotated[float, typer.Option(help="Seconds allowed to --tracker-cmd.")] = 3600.0,
+    timeout: Annotated[
+        float,
+        typer.Option(
+            help="Seconds allowed to the tracker per dataset; a registered tracker then runs "
+            "in a child process. 0: no limit (a registered tracker runs in this process)."
+        ),
+    ] = 3600.0,
     threshold: Annotated[float, typer.Option(help="Matching distance, metres.")] = 0.5,
 ) -> None:
-    """Run a tracker on datasets and score it (CLEAR MOT, Identity, HOTA, per-axis errors)."""
-    from mhbench.evaluate import run_tracker_command, score_predictions, write_score
+    """Run a tracker on datasets and score it; results per dataset in OUTPUT/<dataset name>/,
+    one summary row per dataset (and their combination) in OUTPUT/summary.csv."""
+    from mhbench.evaluate import (
+        combined_summary,
+        run_tracker_command,
+        score_predictions,
+        summary_row,
+        write_score,
+        write_summary,
+    )
 
     if (tracker is None) == (tracker_cmd is None):
         raise MhbenchError(
             "give exactly one of --tracker NAME and --tracker-cmd 'CMD {dataset} {output}'"
         )
-    failed = []
+    if timeout < 0:
+        raise MhbenchError(f"--timeout must be >= 0 seconds, got {timeout:g}")
+    failed, scores, rows = [], [], []
     for ds in datasets:
         out = output / ds.name
+        for stale in ("predictions.csv", "run.json", "results.json", "summary.csv"):
+            (out / stale).unlink(missing_ok=True)
+        run = None
         try:
             if tracker is not None:
-                from mhbench.harness import run_tracker
+                from mhbench import harness
                 from mhbench.registry import load_tracker
 
-                result = run_tracker(load_tracker(tracker, **_params(param)), ds, out)
+                instance = load_tracker(tracker, **_params(param))
+                if timeout:
+                    run = harness.run_tracker_isolated(instance, ds, out, timeout)
+                else:
+                    run = harness.run_tracker(instance, ds, out)
                 predictions = out / "predictions.csv"
-                speed = f", {result.frames_per_second:.1f} frames/s"
             else:
-                predictions = run_tracker_command(tracker_cmd, ds, out, timeout)
-                speed = ""
+                predictions = run_tracker_command(tracker_cmd, ds, out, timeout or None)
             score = score_predictions(ds, predictions, threshold)
         except MhbenchError as exc:
             failed.append(f"{ds}: {exc}")
             typer.echo(f"failed: {ds}: {exc}", err=True)
             continue
-        write_score(score, out, tracker or "tracker-cmd")
+        name = tracker or "tracker-cmd"
+        write_score(score, out, name, run)
+        scores.append(score)
+        rows.append({**summary_row(name, score, run), "run": ds.name})
         s = score.summary()
+        speed = f", {run.frames_per_second:.1f} frames/s" if run else ""
         typer.echo(
             f"{ds.name}: MOTA {s['MOTA']:.3f}, IDF1 {s['IDF1']:.3f}, HOTA {s['HOTA']:.3f}{speed}"
         )
+    if len(scores) > 1:
+        rows.append({"run": "combined", **combined_summary(scores)})
+    if rows:
+        write_summary(rows, output / "summary.csv")
     if failed:
         raise MhbenchError(
             f"{len(failed)} of {len(datasets)} runs failed; the others are in {output}"
@@ -296,6 +325,52 @@ def trackers() -> None:
             for k, v in entry.cls.default_params().items()
         )
         typer.echo(f"{name}  {entry.target}  ({params})")
+
+
+@app.command("train-lighting")
+def train_lighting(
+    datasets: Annotated[list[Path], typer.Argument(help="Training dataset folders.")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Model JSON to write.")],
+    bins: Annotated[int, typer.Option(help="V-histogram bins N.", min=1, max=256)] = 32,
+    c: Annotated[float, typer.Option("--C", help="SVM regularisation C (larger: less).")] = 1.0,
+    test: Annotated[
+        list[Path] | None, typer.Option(help="Held-out dataset, every image (repeat).")
+    ] = None,
+    all_images: Annotated[
+        bool,
+        typer.Option(help="Train on every image of lighting.csv, not extras/lighting_train.csv."),
+    ] = False,
+) -> None:
+    """Train the reference tracker's lighting classifier (V histograms, Crammer-Singer SVM)."""
+    import shlex
+
+    from mhbench.trackers.reference.lighting import format_confusion
+    from mhbench.trackers.reference.lighting import train_lighting as train
+
+    args = ["mhbench", "train-lighting", *map(str, datasets), "-o", str(output)]
+    args += ["--bins", str(bins), "--C", repr(c)]
+    for t in test or []:
+        args += ["--test", str(t)]
+    args += ["--all-images"] if all_images else []
+    report = train(
+        datasets,
+        output,
+        bins=bins,
+        C=c,
+        test=test or (),
+        every_image=all_images,
+        command=shlex.join(args),
+    )
+    counts = ", ".join(f"{k} {v}" for k, v in report.model.provenance["class_counts"].items())
+    typer.echo(f"trained on {report.train.n_images} images ({counts})")
+    if not report.model.provenance["converged"]:
+        typer.echo("note: the SVM solver stopped at its iteration limit before converging")
+    typer.echo(f"train accuracy {report.train.accuracy:.4f}")
+    typer.echo(format_confusion(report.train.confusion, report.train.classes))
+    if report.test is not None:
+        typer.echo(f"held-out accuracy {report.test.accuracy:.4f} on {report.test.n_images} images")
+        typer.echo(format_confusion(report.test.confusion, report.test.classes))
+    typer.echo(f"wrote {output}")
 
 
 @app.command()

@@ -1,8 +1,8 @@
 """Score predictions against a dataset, and run-then-score a tracker (``mhbench eval``/``score``).
 
 Results are frozen dataclasses, written as ``results.json`` per run and one
-row per run in ``summary.csv``. The occlusion-recovery and lighting-robustness
-metrics of DESIGN.md are not built yet.
+row per run in ``summary.csv``; `combined_summary` merges several runs as
+TrackEval does (counts summed, scores recomputed).
 """
 
 from __future__ import annotations
@@ -11,9 +11,10 @@ import dataclasses
 import json
 import shlex
 import subprocess
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 import pandas as pd
@@ -22,12 +23,23 @@ from mhbench.dataset import Dataset, read_predictions
 from mhbench.dataset.atomic import atomic_write_bytes
 from mhbench.errors import MhbenchError, UserInputError
 
-__all__ = ["Score", "run_tracker_command", "score_predictions", "write_score"]
+if TYPE_CHECKING:
+    from mhbench.harness import RunResult
+
+__all__ = [
+    "Score",
+    "combined_summary",
+    "run_tracker_command",
+    "score_predictions",
+    "summary_row",
+    "write_score",
+    "write_summary",
+]
 
 
 @dataclass(frozen=True)
 class Score:
-    """Every metric of one (dataset, predictions) pair."""
+    """Every metric of one (dataset, predictions) pair (see docs/metrics.md)."""
 
     dataset: str
     threshold_m: float
@@ -36,26 +48,31 @@ class Score:
     identity: Any
     hota: Any
     axis_errors: Any
+    occlusion: Any
+    lighting: Any
 
     def summary(self) -> dict[str, float]:
-        """The headline numbers (one row of summary.csv)."""
-        c, i, h, e = self.clear, self.identity, self.hota, self.axis_errors
+        """The headline numbers (one row of summary.csv, without runtime)."""
+        from mhbench.metrics import headline
+
+        o, light = self.occlusion, self.lighting
+        recoveries = [c.recovery_s for c in light.changes if c.recovery_s is not None]
+        degradation = light.degradation
+        worst = min(
+            (d["HOTA"] for d in degradation.values() if np.isfinite(d["HOTA"])),
+            default=float("nan"),
+        )
         return {
-            "MOTA": c.mota,
-            "MOTP_m": c.motp_m,
-            "IDSW": c.idsw,
-            "Frag": c.frag,
-            "MT": c.mt,
-            "PT": c.pt,
-            "ML": c.ml,
-            "IDF1": i.idf1,
-            "IDP": i.idp,
-            "IDR": i.idr,
-            "HOTA": h.hota,
-            "DetA": float(np.mean(h.det_a)),
-            "AssA": float(np.mean(h.ass_a)),
-            "LocA": float(np.mean(h.loc_a)),
-            **{f"RMSE_{a}": e.overall[a].rmse for a in ("x", "y", "z")},
+            **headline(self.clear, self.identity, self.hota, self.axis_errors),
+            "occlusions": o.n_events,
+            "occl_same_id_median_s": o.same_id.median_s,
+            "occl_same_id_censored": o.same_id.n_censored,
+            "occl_keep_identity": o.keep_identity_share,
+            "light_changes": len(light.changes),
+            "light_recovery_max_s": max(recoveries, default=float("nan")),
+            "light_censored": sum(c.censored for c in light.changes),
+            "light_targets_lost": sum(len(c.targets_lost) for c in light.changes),
+            "light_HOTA_ratio": worst,
         }
 
 
@@ -64,9 +81,27 @@ def score_predictions(
     predictions: str | Path | pd.DataFrame,
     threshold_m: float = 0.5,
     space: Literal["ground_plane", "3d"] = "ground_plane",
+    visible_fraction: float = 0.5,
+    min_cameras: int = 1,
+    recovery_m: float | None = None,
+    lost_window_s: float = 2.0,
 ) -> Score:
-    """Score a predictions table (validated with row numbers first) against a dataset."""
-    from mhbench.metrics import axis_errors, clear, hota, identity_and_mapping, prepare_sequence
+    """Score a predictions table (validated with row numbers first) against a dataset.
+
+    ``visible_fraction``, ``min_cameras``: the occlusion-event definition;
+    ``recovery_m`` (default ``threshold_m``), ``lost_window_s``: the light-change
+    recovery (docs/metrics.md).
+    """
+    from mhbench.metrics import (
+        axis_errors,
+        clear,
+        clear_matches,
+        hota,
+        identity_and_mapping,
+        lighting_robustness,
+        occlusion_recovery,
+        prepare_sequence,
+    )
 
     ds = Dataset.open(dataset)
     pred = predictions if isinstance(predictions, pd.DataFrame) else read_predictions(predictions)
@@ -76,10 +111,12 @@ def score_predictions(
             f"predictions: {len(late)} row(s) with frames outside 0..{ds.n_frames - 1}, "
             f"first frame {int(late['frame'].iloc[0])}"
         )
-    gt = ds.trajectories()[["frame", "target_id", "x", "y", "z"]]
+    cols = ["frame", "target_id", "x", "y", "z"]
+    gt = ds.trajectories()[cols]
+    pred = pred[cols]
     seq = prepare_sequence(gt, pred, ds.n_frames, threshold_m, space)
     ids, mapping = identity_and_mapping(seq)  # one assignment for IDF1 and the axis errors
-    cols = ["frame", "target_id", "x", "y", "z"]
+    matches = clear_matches(seq)
     return Score(
         str(ds.root),
         threshold_m,
@@ -87,8 +124,50 @@ def score_predictions(
         clear(seq),
         ids,
         hota(seq),
-        axis_errors(seq, gt, pred[cols], mapping),
+        axis_errors(seq, gt, pred, mapping),
+        occlusion_recovery(
+            seq, matches, ds.visibility(), ds.fps, visible_fraction, min_cameras=min_cameras
+        ),
+        lighting_robustness(
+            seq,
+            matches,
+            gt,
+            pred,
+            mapping,
+            ds.lighting(),
+            ds.events(),
+            ds.fps,
+            recovery_m,
+            lost_window_s,
+        ),
     )
+
+
+def summary_row(name: str, score: Score, run: RunResult | None = None) -> dict[str, Any]:
+    """One row of summary.csv: the run's name, the headline numbers and, when the run was
+    made here, frames per second and real-time factor of ``step`` (NaN otherwise)."""
+    return {
+        "run": name,
+        **score.summary(),
+        "fps": run.frames_per_second if run else float("nan"),
+        "real_time_factor": run.real_time_factor if run else float("nan"),
+    }
+
+
+def combined_summary(scores: Sequence[Score]) -> dict[str, float]:
+    """Several sequences as one, as TrackEval combines them: CLEAR, Identity and HOTA
+    counts summed and scores recomputed; RMSE pooled over every matched frame."""
+    from mhbench.metrics import combine_clear, combine_hota, combine_identity, headline
+
+    c = combine_clear(s.clear for s in scores)
+    i = combine_identity(s.identity for s in scores)
+    h = combine_hota(s.hota for s in scores)
+    rmse = {}
+    for a in ("x", "y", "z"):
+        stats = [s.axis_errors.overall[a] for s in scores if s.axis_errors.overall[a].n]
+        n = sum(st.n for st in stats)
+        rmse[a] = float(np.sqrt(sum(st.n * st.rmse**2 for st in stats) / n)) if n else np.nan
+    return headline(c, i, h, rmse)
 
 
 def _plain(value: Any) -> Any:
@@ -100,6 +179,8 @@ def _plain(value: Any) -> Any:
         return out
     if isinstance(value, dict):
         return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
     if isinstance(value, np.ndarray):
         return value.tolist()
     if isinstance(value, np.generic):
@@ -107,19 +188,27 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def write_score(score: Score, out_dir: str | Path, name: str) -> None:
+def write_score(score: Score, out_dir: str | Path, name: str, run: RunResult | None = None) -> None:
     """``results.json`` (every field) and ``summary.csv`` (headline numbers), atomically."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     blob = json.dumps(_plain(score), indent=1, sort_keys=True, allow_nan=True) + "\n"
     atomic_write_bytes(out / "results.json", blob.encode())
-    row = pd.DataFrame([{"run": name, **score.summary()}])
-    atomic_write_bytes(out / "summary.csv", row.to_csv(index=False, lineterminator="\n").encode())
+    write_summary([summary_row(name, score, run)], out / "summary.csv")
 
 
-def run_tracker_command(command: str, dataset: Path, out_dir: Path, timeout_s: float) -> Path:
+def write_summary(rows: list[dict[str, Any]], path: str | Path) -> None:
+    """Rows of headline numbers as a CSV, atomically."""
+    table = pd.DataFrame(rows).to_csv(index=False, lineterminator="\n")
+    atomic_write_bytes(Path(path), table.encode())
+
+
+def run_tracker_command(
+    command: str, dataset: Path, out_dir: Path, timeout_s: float | None
+) -> Path:
     """Run an out-of-process tracker: ``command`` with ``{dataset}`` and ``{output}``
-    (the predictions.csv it must write) filled in. Returns the predictions path."""
+    (the predictions.csv it must write) filled in, within ``timeout_s`` seconds (None: no
+    limit). Returns the predictions path."""
     output = out_dir / "predictions.csv"
     out_dir.mkdir(parents=True, exist_ok=True)
     argv = [part.format(dataset=str(dataset), output=str(output)) for part in shlex.split(command)]

@@ -3,13 +3,22 @@
 A prefetch thread decodes the next multi-view frame while the tracker works
 on the current one; only ``step`` is inside the timer. The predictions are
 validated and written atomically as ``predictions.csv``, the run's facts as
-``run.json``.
+``run.json``. `run_tracker_isolated` runs the same in a child process with a
+time limit, so a tracker that hangs or crashes the interpreter is reported
+as failed instead of taking the evaluation down with it.
+
+A tracker may report where its time goes: after each ``step``, a
+``module_seconds_`` attribute (dict of module name -> seconds spent in it
+during that step) is collected into ``run.json`` as ``module_seconds``
+(module -> seconds per frame, NaN where the module did not report).
 """
 
 from __future__ import annotations
 
 import json
+import multiprocessing
 import queue
+import signal
 import threading
 import time
 from collections.abc import Iterator
@@ -24,7 +33,7 @@ from mhbench.dataset.atomic import atomic_write_bytes
 from mhbench.errors import MhbenchError
 from mhbench.tracker import SceneInfo, Tracker
 
-__all__ = ["RunResult", "TrackerFailed", "run_tracker"]
+__all__ = ["RunResult", "TrackerFailed", "run_tracker", "run_tracker_isolated"]
 
 PREFETCH = 2
 """Frames decoded ahead of the tracker."""
@@ -45,6 +54,26 @@ class RunResult:
     n_frames: int
     fps: float
     step_seconds: tuple[float, ...]
+    module_seconds: dict[str, tuple[float, ...]] | None = None
+    """Module -> seconds per frame, when the tracker reports ``module_seconds_``."""
+
+    @classmethod
+    def from_json(cls, path: str | Path) -> RunResult:
+        """Read back the ``run.json`` that `run_tracker` wrote."""
+        facts = json.loads(Path(path).read_text(encoding="utf-8"))
+        modules = facts.get("module_seconds")
+        return cls(
+            tracker=facts["tracker"],
+            params=facts["params"],
+            dataset=facts["dataset"],
+            manifest_sha256=facts["manifest_sha256"],
+            n_frames=facts["n_frames"],
+            fps=facts["fps"],
+            step_seconds=tuple(facts["step_seconds"]),
+            module_seconds=None
+            if modules is None
+            else {k: tuple(float(x) for x in v) for k, v in modules.items()},
+        )
 
     @property
     def frames_per_second(self) -> float:
@@ -84,6 +113,8 @@ def run_tracker(tracker: Tracker, dataset: str | Path, out_dir: str | Path) -> R
     ds = Dataset.open(dataset)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    for stale in RUN_FILES:  # a failed run must not leave an older run's files behind
+        (out / stale).unlink(missing_ok=True)
     label = getattr(type(tracker), "name", type(tracker).__name__)
     try:
         tracker.reset(SceneInfo.from_dataset(ds.root))
@@ -93,6 +124,7 @@ def run_tracker(tracker: Tracker, dataset: str | Path, out_dir: str | Path) -> R
         ) from exc
     rows: list[tuple[int, int, float, float, float, float]] = []
     seconds: list[float] = []
+    modules: dict[str, list[float]] = {}
     for frame in _prefetch(ds):
         t0 = time.perf_counter()
         try:
@@ -102,6 +134,12 @@ def run_tracker(tracker: Tracker, dataset: str | Path, out_dir: str | Path) -> R
                 f"tracker {label!r} raised {type(exc).__name__}: {exc} (at frame {frame.index})"
             ) from exc
         seconds.append(time.perf_counter() - t0)
+        profile = getattr(tracker, "module_seconds_", None)
+        for name, value in (profile or {}).items():
+            column = modules.setdefault(str(name), [float("nan")] * (len(seconds) - 1))
+            column.append(float(value))
+        for column in modules.values():
+            column.extend([float("nan")] * (len(seconds) - len(column)))
         rows.extend(
             (
                 frame.index,
@@ -125,6 +163,7 @@ def run_tracker(tracker: Tracker, dataset: str | Path, out_dir: str | Path) -> R
         n_frames=ds.n_frames,
         fps=ds.fps,
         step_seconds=tuple(seconds),
+        module_seconds={k: tuple(v) for k, v in modules.items()} if modules else None,
     )
     from mhbench import __version__
 
@@ -136,3 +175,65 @@ def run_tracker(tracker: Tracker, dataset: str | Path, out_dir: str | Path) -> R
     }
     atomic_write_bytes(out / "run.json", (json.dumps(facts, indent=1, default=str) + "\n").encode())
     return result
+
+
+RUN_FILES = ("predictions.csv", "run.json")
+"""What a run writes into its folder."""
+
+
+def _child(tracker: Tracker, dataset: str, out_dir: str, conn) -> None:
+    try:
+        run_tracker(tracker, dataset, out_dir)
+    except BaseException as exc:  # reported to the parent, which raises it there
+        message = str(exc) if isinstance(exc, MhbenchError) else f"{type(exc).__name__}: {exc}"
+        conn.send((type(exc).__name__, message))
+    else:
+        conn.send(None)
+    finally:
+        conn.close()
+
+
+def run_tracker_isolated(
+    tracker: Tracker, dataset: str | Path, out_dir: str | Path, timeout_s: float
+) -> RunResult:
+    """`run_tracker` in a child process (``spawn``) allowed ``timeout_s`` seconds in all.
+
+    ``tracker`` must pickle (a freshly built tracker does: it holds only its
+    parameters). Raises `TrackerFailed` when the tracker raises, runs past the
+    limit (the child is killed) or its process dies; nothing is left in
+    ``out_dir`` from the failed run.
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    label = getattr(type(tracker), "name", type(tracker).__name__)
+    ctx = multiprocessing.get_context("spawn")
+    receive, send = ctx.Pipe(duplex=False)
+    child = ctx.Process(
+        target=_child, args=(tracker, str(dataset), str(out), send), name=f"tracker-{label}"
+    )
+    child.start()
+    send.close()
+    child.join(timeout_s)
+    if child.is_alive():
+        child.kill()
+        child.join()
+        for stale in RUN_FILES:
+            (out / stale).unlink(missing_ok=True)
+        raise TrackerFailed(f"tracker {label!r} timed out after {timeout_s:g} s (killed)")
+    try:
+        report = receive.recv() if receive.poll() else None
+    except EOFError:  # the child died before it could say anything
+        report = None
+    if report is not None:
+        raise TrackerFailed(report[1])
+    if child.exitcode != 0:
+        for stale in RUN_FILES:
+            (out / stale).unlink(missing_ok=True)
+        code = child.exitcode or 0
+        how = (
+            f"was killed by {signal.Signals(-code).name}"
+            if code < 0
+            else f"exited with status {code}"
+        )
+        raise TrackerFailed(f"tracker {label!r} process {how}")
+    return RunResult.from_json(out / "run.json")

@@ -119,6 +119,8 @@ def test_a_raising_tracker_is_recorded_and_the_others_go_on(
         str(tmp_path / "second"),
         "--tracker",
         "oracle",
+        "--timeout",
+        "0",  # in this process, where the patch applies
         "-o",
         str(tmp_path / "res"),
     ]
@@ -127,3 +129,35 @@ def test_a_raising_tracker_is_recorded_and_the_others_go_on(
     assert "tracker 'oracle' raised RuntimeError: lost the plot" in err
     assert "1 of 2 runs failed" in err
     assert (tmp_path / "res" / "second" / "results.json").is_file()
+
+
+def test_summary_has_runtime_and_combines_datasets_as_trackeval(tmp_path: Path) -> None:
+    from mhbench.metrics import combine_clear
+
+    write_dataset(tmp_path / "one")
+    write_dataset(tmp_path / "two")
+    res = tmp_path / "res"
+    args = ["eval", str(tmp_path / "one"), str(tmp_path / "two"), "--tracker", "oracle"]
+    assert main([*args, "--param", "noise_m=0.3", "--param", "seed=1", "-o", str(res)]) == 0
+    per_run = pd.read_csv(res / "one" / "summary.csv")
+    assert per_run.loc[0, "fps"] > 0
+    assert per_run.loc[0, "real_time_factor"] == pytest.approx(per_run.loc[0, "fps"] / 10.0)
+    table = pd.read_csv(res / "summary.csv").set_index("run")
+    assert list(table.index) == ["one", "two", "combined"]
+    scores = [score_predictions(tmp_path / n, res / n / "predictions.csv") for n in ("one", "two")]
+    assert table.loc["combined", "MOTA"] == pytest.approx(
+        combine_clear(s.clear for s in scores).mota
+    )
+    assert table.loc["combined", "IDSW"] == sum(s.clear.idsw for s in scores)
+
+
+def test_scored_results_hold_occlusion_and_lighting(dataset: Path, tmp_path: Path) -> None:
+    assert main(["eval", str(dataset), "--tracker", "oracle", "-o", str(tmp_path / "res")]) == 0
+    results = json.loads((tmp_path / "res" / "ds" / "results.json").read_text())
+    events = pd.read_csv(dataset / "ground_truth" / "events.csv")
+    occlusions = events[events["kind"] == "occlusion"]
+    assert results["occlusion"]["n_events"] == occlusions["target_id"].nunique() > 0
+    assert results["occlusion"]["keep_identity_share"] == 1.0
+    conditions = set(pd.read_csv(dataset / "ground_truth" / "lighting.csv")["condition"])
+    assert set(results["lighting"]["by_condition"]) == conditions
+    assert len(results["lighting"]["changes"]) == (events["kind"] == "light_change").sum()

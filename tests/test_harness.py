@@ -6,10 +6,11 @@ import json
 from pathlib import Path
 
 import pytest
+from slow_trackers import Dying, Hanging, Profiled, Raising
 from tiny_dataset import N_FRAMES, write_dataset
 
 from mhbench.dataset import Dataset, read_predictions
-from mhbench.harness import TrackerFailed, run_tracker
+from mhbench.harness import RunResult, TrackerFailed, run_tracker, run_tracker_isolated
 from mhbench.tracker import MultiViewFrame, SceneInfo, TrackedTarget, Tracker
 from mhbench.trackers.oracle import OracleTracker
 
@@ -60,3 +61,47 @@ def test_a_failing_tracker_leaves_no_predictions(tmp_path: Path) -> None:
     with pytest.raises(TrackerFailed, match=r"RuntimeError: tracker exploded \(at frame 1\)"):
         run_tracker(_Recorder(fail_at=1), tmp_path / "ds", tmp_path / "run")
     assert not (tmp_path / "run" / "predictions.csv").exists()
+
+
+def test_isolated_run_equals_the_in_process_run(tmp_path: Path) -> None:
+    write_dataset(tmp_path / "ds")
+    here = run_tracker(OracleTracker(noise_m=0.1, seed=3), tmp_path / "ds", tmp_path / "a")
+    there = run_tracker_isolated(
+        OracleTracker(noise_m=0.1, seed=3), tmp_path / "ds", tmp_path / "b", timeout_s=120
+    )
+    assert there.n_frames == here.n_frames and there.params == here.params
+    a = (tmp_path / "a" / "predictions.csv").read_bytes()
+    assert a == (tmp_path / "b" / "predictions.csv").read_bytes()
+
+
+def test_a_hanging_tracker_is_killed_at_its_timeout(tmp_path: Path) -> None:
+    write_dataset(tmp_path / "ds")
+    (tmp_path / "run").mkdir()
+    (tmp_path / "run" / "predictions.csv").write_text("stale")
+    with pytest.raises(TrackerFailed, match=r"'hanging' timed out after 3 s"):
+        run_tracker_isolated(Hanging(), tmp_path / "ds", tmp_path / "run", timeout_s=3)
+    assert not (tmp_path / "run" / "predictions.csv").exists()
+
+
+def test_a_killed_tracker_process_is_reported(tmp_path: Path) -> None:
+    write_dataset(tmp_path / "ds")
+    with pytest.raises(TrackerFailed, match="'dying' process was killed by SIGKILL"):
+        run_tracker_isolated(Dying(), tmp_path / "ds", tmp_path / "run", timeout_s=120)
+
+
+def test_a_raising_tracker_in_a_child_names_the_frame(tmp_path: Path) -> None:
+    write_dataset(tmp_path / "ds")
+    with pytest.raises(TrackerFailed, match=r"ValueError: bad frame \(at frame 1\)"):
+        run_tracker_isolated(Raising(), tmp_path / "ds", tmp_path / "run", timeout_s=120)
+    assert not (tmp_path / "run" / "predictions.csv").exists()
+
+
+def test_module_seconds_are_collected_per_frame(tmp_path: Path) -> None:
+    write_dataset(tmp_path / "ds")
+    result = run_tracker(Profiled(), tmp_path / "ds", tmp_path / "run")
+    assert result.module_seconds["detect"] == (0.5, 1.5, 2.5)
+    nan, fuse = result.module_seconds["fuse"][0], result.module_seconds["fuse"][1:]
+    assert nan != nan and fuse == (0.25, 0.25)
+    again = RunResult.from_json(tmp_path / "run" / "run.json")
+    assert again.module_seconds["detect"] == (0.5, 1.5, 2.5)
+    assert again.step_seconds == result.step_seconds

@@ -1,0 +1,283 @@
+"""Lighting robustness: every metric split by the ground-truth lighting condition, and
+what a tracker does after each light change.
+
+**Condition of a frame.** ``lighting.csv`` labels every (frame, camera)
+``insufficient``, ``good`` or ``saturated``; a frame takes the label most of
+its cameras have (a tie goes to the label other than ``good``, then to the
+first in alphabetical order). ``bad`` pools every frame that is not ``good``
+(reported when both bad conditions occur).
+
+**Split scores.** For each condition the frames with that label are scored as
+a sequence of their own (CLEAR, Identity, HOTA on those frames; per-axis
+errors with the global id mapping of the whole sequence). The degradation
+ratio of a metric is its value under a condition over its value under
+``good`` (NaN when ``good`` has no frames or the metric is 0 there): below 1
+is worse for scores (HOTA, MOTA, IDF1, ...), above 1 is worse for errors
+(MOTP_m, RMSE).
+
+**Light changes.** A change is a ``light_change`` row of ``events.csv``
+(several rows starting on the same frame are one change). From the change's
+first frame ``s`` up to the frame before the next change (or the last frame):
+
+- *recovery*: the first frame at which every ground-truth target in the frame
+  (at least one) is matched (CLEAR matching) within ``recovery_m`` metres;
+  recovery time ``(frame - s) / fps``; none in the window: censored;
+- *targets lost*: targets matched within ``recovery_m`` at frame ``s - 1``
+  that are, at some frame of ``[s, s + W)`` with ``W = round(lost_window_s *
+  fps)``, in the ground truth but not matched within ``recovery_m``;
+- *tracks ended*: predicted ids output at frame ``s - 1`` whose last output
+  is in ``[s - 1, s + W - 1)`` and before the last frame of the sequence.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pandas as pd
+
+from mhbench.metrics.axis_errors import AxisErrors, axis_errors
+from mhbench.metrics.clear import ClearResult, clear
+from mhbench.metrics.headline import headline
+from mhbench.metrics.hota import HotaResult, hota
+from mhbench.metrics.identity import IdentityResult, identity
+from mhbench.metrics.sequence import SequenceData
+
+__all__ = [
+    "BAD",
+    "GOOD",
+    "ConditionScore",
+    "LightChange",
+    "LightingRobustness",
+    "frame_conditions",
+    "lighting_robustness",
+    "restrict",
+]
+
+GOOD = "good"
+BAD = "bad"
+"""Pooled label of every frame that is not ``good``."""
+
+
+def frame_conditions(lighting: pd.DataFrame, n_frames: int) -> np.ndarray:
+    """(n_frames,) str: the condition of each frame (``""`` where no camera has a label)."""
+    out = np.full(n_frames, "", dtype=object)
+    counts = lighting.groupby(["frame", "condition"]).size().reset_index(name="n")
+    # most cameras first, then not-good before good, then alphabetical: the first row wins
+    counts["is_good"] = counts["condition"] == GOOD
+    counts = counts.sort_values(["frame", "n", "is_good", "condition"], ascending=[1, 0, 1, 1])
+    best = counts.drop_duplicates("frame")
+    frames = best["frame"].to_numpy()
+    inside = (frames >= 0) & (frames < n_frames)
+    out[frames[inside]] = best["condition"].to_numpy()[inside]
+    return out
+
+
+def restrict(seq: SequenceData, keep: np.ndarray) -> SequenceData:
+    """The frames where ``keep`` (num_frames,) bool is True, as a sequence of their own
+    (ids renumbered over those frames, as TrackEval would)."""
+    idx = np.flatnonzero(keep)
+
+    def renumber(arrays: tuple[np.ndarray, ...], n: int, values: tuple[int, ...]):
+        used = np.unique(np.concatenate([arrays[t] for t in idx] + [np.zeros(0, np.int64)]))
+        new = np.full(n, -1, dtype=np.int64)
+        new[used] = np.arange(len(used))
+        return (
+            tuple(new[arrays[t]] for t in idx),
+            len(used),
+            tuple(values[u] for u in used) if values else (),
+        )
+
+    gt_ids, ng, gt_values = renumber(seq.gt_ids, seq.num_gt_ids, seq.gt_id_values)
+    tr_ids, nk, tr_values = renumber(seq.tracker_ids, seq.num_tracker_ids, seq.tracker_id_values)
+    return SequenceData(
+        gt_ids,
+        tr_ids,
+        tuple(seq.similarity[t] for t in idx),
+        tuple(seq.distance[t] for t in idx),
+        ng,
+        nk,
+        seq.threshold_m,
+        gt_values,
+        tr_values,
+    )
+
+
+@dataclass(frozen=True)
+class ConditionScore:
+    """Every metric over the frames of one lighting condition."""
+
+    condition: str
+    n_frames: int
+    clear: ClearResult
+    identity: IdentityResult
+    hota: HotaResult
+    axis_errors: AxisErrors
+
+    def summary(self) -> dict[str, float]:
+        """The headline numbers, as in ``summary.csv``."""
+        return headline(self.clear, self.identity, self.hota, self.axis_errors)
+
+
+@dataclass(frozen=True)
+class LightChange:
+    """One light change and the tracker after it (frames 0-based).
+
+    ``window_end``: last frame searched for the recovery; ``recovery_frame``:
+    None when censored; ``targets_lost`` / ``tracks_ended``: ground-truth /
+    predicted ids, as defined in the module docstring.
+    """
+
+    start_frame: int
+    end_frame: int
+    before: str
+    after: str
+    window_end: int
+    recovery_frame: int | None
+    targets_lost: tuple[int, ...]
+    tracks_ended: tuple[int, ...]
+    fps: float
+
+    @property
+    def recovery_s(self) -> float | None:
+        """Seconds from the change until every target is matched again (None: censored)."""
+        if self.recovery_frame is None:
+            return None
+        return (self.recovery_frame - self.start_frame) / self.fps
+
+    @property
+    def censored(self) -> bool:
+        """No recovery before the next change or the end of the sequence."""
+        return self.recovery_frame is None
+
+
+DEGRADATION_METRICS = ("HOTA", "MOTA", "IDF1", "DetA", "AssA", "MOTP_m", "RMSE_x", "RMSE_y")
+
+
+@dataclass(frozen=True)
+class LightingRobustness:
+    """Scores per lighting condition (``good``, ``insufficient``, ``saturated``, pooled
+    ``bad``; only those with frames) and every light change."""
+
+    by_condition: dict[str, ConditionScore]
+    changes: tuple[LightChange, ...]
+    recovery_m: float
+    lost_window_s: float
+
+    @property
+    def degradation(self) -> dict[str, dict[str, float]]:
+        """Condition (other than good) -> metric -> value there over value under good."""
+        good = self.by_condition.get(GOOD)
+        if good is None:
+            return {}
+        base = good.summary()
+        out = {}
+        for name, score in self.by_condition.items():
+            if name == GOOD:
+                continue
+            s = score.summary()
+            out[name] = {
+                m: s[m] / base[m] if base[m] and np.isfinite(base[m]) else float("nan")
+                for m in DEGRADATION_METRICS
+            }
+        return out
+
+
+def _well_matched(
+    seq: SequenceData, matches: tuple[np.ndarray, ...], recovery_m: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """(num_gt_ids, num_frames) bool tables: matched within ``recovery_m``, and present."""
+    ok = np.zeros((seq.num_gt_ids, seq.num_frames), dtype=bool)
+    present = np.zeros_like(ok)
+    for t, (g, m) in enumerate(zip(seq.gt_ids, matches, strict=True)):
+        present[g, t] = True
+        near = seq.distance[t][m[:, 0], m[:, 1]] <= recovery_m
+        ok[g[m[near, 0]], t] = True
+    return ok, present
+
+
+def _change_starts(events: pd.DataFrame) -> list[tuple[int, int]]:
+    changes = events[events["kind"] == "light_change"]
+    spans = changes.groupby("start_frame")["end_frame"].max()
+    return [(int(s), int(e)) for s, e in spans.items()]
+
+
+def lighting_robustness(
+    seq: SequenceData,
+    matches: tuple[np.ndarray, ...],
+    gt: pd.DataFrame,
+    pred: pd.DataFrame,
+    mapping: dict[int, int],
+    lighting: pd.DataFrame,
+    events: pd.DataFrame,
+    fps: float,
+    recovery_m: float | None = None,
+    lost_window_s: float = 2.0,
+) -> LightingRobustness:
+    """Split scores and light-change recovery of one sequence.
+
+    ``matches``: `clear_matches` of ``seq``; ``gt``/``pred``: ``frame, target_id,
+    x, y, z`` tables; ``mapping``: the global id mapping (for the per-axis errors);
+    ``recovery_m`` defaults to the matching threshold and may not exceed it.
+    """
+    recovery_m = seq.threshold_m if recovery_m is None else recovery_m
+    if not 0 < recovery_m <= seq.threshold_m:
+        raise ValueError(
+            f"recovery_m must be in (0, threshold {seq.threshold_m:g}] metres, got {recovery_m}"
+        )
+    label = frame_conditions(lighting, seq.num_frames)
+    names = sorted(set(label) - {""})
+    if sum(n != GOOD for n in names) >= 2:
+        names.append(BAD)  # pooled only when there is more than one bad condition
+    by_condition = {}
+    for name in names:
+        keep = ((label != GOOD) & (label != "")) if name == BAD else (label == name)
+        sub = restrict(seq, keep)
+        frames = np.flatnonzero(keep)
+        sub_gt, sub_pred = gt[gt["frame"].isin(frames)], pred[pred["frame"].isin(frames)]
+        by_condition[name] = ConditionScore(
+            name,
+            int(keep.sum()),
+            clear(sub),
+            identity(sub),
+            hota(sub),
+            axis_errors(sub, sub_gt, sub_pred, mapping),
+        )
+
+    ok, present = _well_matched(seq, matches, recovery_m)
+    all_ok = present.any(0) & (ok == present).all(0)
+    last_out = pred.groupby("target_id")["frame"].max()
+    out_at = {int(f): set(g["target_id"]) for f, g in pred.groupby("frame")}
+    w = max(1, round(lost_window_s * fps))
+    starts = _change_starts(events)
+    changes = []
+    for n, (s, e) in enumerate(starts):
+        window_end = starts[n + 1][0] - 1 if n + 1 < len(starts) else seq.num_frames - 1
+        hits = np.flatnonzero(all_ok[s : window_end + 1])
+        lost: tuple[int, ...] = ()
+        ended: tuple[int, ...] = ()
+        if s > 0:
+            span = slice(s, min(s + w, seq.num_frames))
+            dropped = ok[:, s - 1] & (present[:, span] & ~ok[:, span]).any(1)
+            lost = tuple(seq.gt_id_values[r] for r in np.flatnonzero(dropped))
+            ended = tuple(
+                sorted(
+                    int(i)
+                    for i in out_at.get(s - 1, ())
+                    if s - 1 <= last_out[i] < min(s + w - 1, seq.num_frames - 1)
+                )
+            )
+        changes.append(
+            LightChange(
+                start_frame=s,
+                end_frame=e,
+                before=str(label[s - 1]) if s > 0 else "",
+                after=str(label[s]),
+                window_end=window_end,
+                recovery_frame=int(s + hits[0]) if len(hits) else None,
+                targets_lost=lost,
+                tracks_ended=ended,
+                fps=fps,
+            )
+        )
+    return LightingRobustness(by_condition, tuple(changes), recovery_m, lost_window_s)
