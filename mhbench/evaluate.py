@@ -105,11 +105,14 @@ def score_predictions(
 
     ds = Dataset.open(dataset)
     pred = predictions if isinstance(predictions, pd.DataFrame) else read_predictions(predictions)
-    late = pred[(pred["frame"] < 0) | (pred["frame"] >= ds.n_frames)]
+    late = np.flatnonzero(((pred["frame"] < 0) | (pred["frame"] >= ds.n_frames)).to_numpy())
     if len(late):
+        where = predictions if isinstance(predictions, str | Path) else "predictions"
+        lines = ", ".join(f"line {i + 2} (frame {int(pred['frame'].iloc[i])})" for i in late[:5])
+        more = f" and {len(late) - 5} more" if len(late) > 5 else ""
         raise UserInputError(
-            f"predictions: {len(late)} row(s) with frames outside 0..{ds.n_frames - 1}, "
-            f"first frame {int(late['frame'].iloc[0])}"
+            f"{where}: {len(late)} row(s) with frames outside the dataset's "
+            f"0..{ds.n_frames - 1}: {lines}{more}"
         )
     cols = ["frame", "target_id", "x", "y", "z"]
     gt = ds.trajectories()[cols]

@@ -90,9 +90,39 @@ def test_bad_predictions_are_refused_with_rows(
     err = capsys.readouterr().err
     assert "duplicate key" in err and "line 3" in err and "line 4" in err
     late = tmp_path / "late.csv"
-    late.write_text("frame,target_id,x,y,z\n99,1,0.0,0.0,0.9\n")
-    with pytest.raises(UserInputError, match=r"frames outside 0\.\.2"):
+    late.write_text("frame,target_id,x,y,z\n1,1,0.0,0.0,0.9\n99,1,0.0,0.0,0.9\n")
+    with pytest.raises(UserInputError, match=r"outside the dataset's 0\.\.2: line 3 \(frame 99\)"):
         score_predictions(dataset, late)
+
+
+@pytest.mark.parametrize(
+    ("body", "expected"),
+    [
+        ("frame,target_id,x,y\n0,1,0,0\n", "line 1 (header): missing column 'z'"),
+        ("frame,target_id,x,y,z\n0,1,abc,0,0.9\n", "line 2, column x: 'abc' is not a number"),
+        ("frame,target_id,x,y,z\n0,1.5,0,0,0.9\n", "line 2, column target_id: '1.5' is not an"),
+        ("frame,target_id,x,y,z\n0,1,0,0,0.9\n1,1,0,nan,0.9\n", "line 3, column y: missing value (nan)"),
+        ("frame,target_id,x,y,z\n0,1,0,0,0.9\n1,1,inf,0,0.9\n", "line 3, column x: inf is not"),
+        ("frame,target_id,x,y,z\n0,1,0,0,0.9\n0,1,1,0,0.9\n", "duplicate key"),
+        ("frame,target_id,x,y,z\n0,1,0,0,0.9\n-1,1,0,0,0.9\n", "line 3"),
+        ("frame,target_id,x,y,z\n0,1,0,0,0.9\n3,1,0,0,0.9\n", "line 3 (frame 3)"),
+    ],
+    ids=["column", "type", "integer", "nan", "inf", "duplicate", "negative", "beyond"],
+)
+def test_each_predictions_defect_is_refused_with_its_line(
+    dataset: Path,
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    body: str,
+    expected: str,
+) -> None:
+    bad = tmp_path / "pred.csv"
+    bad.write_text(body)
+    out = tmp_path / "scored"
+    assert main(["score", str(bad), "--dataset", str(dataset), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert expected in err and "Traceback" not in err
+    assert not out.exists()  # nothing scored from a bad file
 
 
 def test_a_raising_tracker_is_recorded_and_the_others_go_on(
