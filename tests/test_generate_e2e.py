@@ -369,3 +369,59 @@ def test_a_sweep_writes_one_dataset_per_variant(
     for name, n in (("long-n1", 1), ("long-n2", 2)):
         ds = Dataset.open(tmp_path / "out" / name)
         assert ds.trajectories()["target_id"].nunique() == n
+
+
+CROWD = (
+    "extends: smoke\nname: crowd\nduration_s: 12\n"
+    "cameras:\n"
+    "  - name: cam0\n    resolution: [48, 36]\n"
+    "    intrinsics: {type: pinhole, fx: 31.6, fy: 31.5, cx: 24.2, cy: 18.1}\n"
+    "    extrinsics: {type: look_at, position: [-2.8, -2.8, 2.6], look_at: [0.0, 0.0, 0.9]}\n"
+    "  - name: cam1\n    resolution: [48, 36]\n"
+    "    intrinsics: {type: pinhole, fx: 31.4, fy: 31.6, cx: 23.8, cy: 17.9}\n"
+    "    extrinsics: {type: look_at, position: [2.8, -2.8, 2.6], look_at: [0.0, 0.0, 0.9]}\n"
+    "humans:\n"
+    + "".join(
+        f"  - {{id: {i}, body: {{type: box}}, appearance: {{upper: '{c}', lower: '#3b3b3b'}},"
+        " motion: {type: wander, speed_mps: 1.0}}\n"
+        for i, c in ((1, "#b22222"), (2, "#2e8b57"), (3, "#4169e1"))
+    )
+    + "render: {engine: workbench}\n"
+)
+"""Three boxes wandering for 180 frames past two tiny cameras: occlusions and many samples."""
+
+
+@pytest.fixture(scope="module")
+def crowd(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    folder = tmp_path_factory.mktemp("crowd")
+    (folder / "crowd.yaml").write_text(CROWD, encoding="utf-8")
+    return generate(load_scenario(folder / "crowd.yaml"), folder, GenerateOptions()).path
+
+
+def test_oracle_with_5cm_noise_scores_as_it_should(crowd: Path, tmp_path: Path) -> None:
+    from mhbench.cli import main
+
+    args = ["eval", str(crowd), "--tracker", "oracle", "--param", "noise_m=0.05"]
+    assert main([*args, "-o", str(tmp_path)]) == 0
+    results = json.loads((tmp_path / crowd.name / "results.json").read_text())
+    overall = results["axis_errors"]["overall"]
+    assert overall["x"]["n"] == 540  # 180 frames x 3 targets
+    for axis in "xyz":
+        assert abs(overall[axis]["std"] - 0.05) < 0.005, (axis, overall[axis]["std"])
+    assert results["clear"]["mota"] > 0.99
+
+
+def test_occlusion_events_are_the_union_of_the_per_camera_intervals(crowd: Path) -> None:
+    from mhbench.metrics import occlusion_events
+
+    ds = Dataset.open(crowd)
+    per_camera = ds.events().query("kind == 'occlusion'")
+    assert len(per_camera) > 0
+    expected = set()
+    for target, rows in per_camera.groupby("target_id"):
+        frames = set()
+        for a, b in zip(rows["start_frame"], rows["end_frame"], strict=True):
+            frames |= set(range(a, b + 1))
+        expected |= {(int(target), f) for f in frames}
+    got = {(t, f) for t, a, b, _ in occlusion_events(ds.visibility()) for f in range(a, b + 1)}
+    assert got == expected
