@@ -234,6 +234,7 @@ def eval_(
         run_tracker_command,
         score_predictions,
         summary_row,
+        write_failure,
         write_score,
         write_summary,
     )
@@ -247,7 +248,7 @@ def eval_(
     failed, scores, rows = [], [], []
     for ds in datasets:
         out = output / ds.name
-        for stale in ("predictions.csv", "run.json", "results.json", "summary.csv"):
+        for stale in ("predictions.csv", "run.json", "results.json", "summary.csv", "failure.json"):
             (out / stale).unlink(missing_ok=True)
         run = None
         try:
@@ -267,18 +268,21 @@ def eval_(
         except MhbenchError as exc:
             failed.append(f"{ds}: {exc}")
             typer.echo(f"failed: {ds}: {exc}", err=True)
+            write_failure(out, tracker or tracker_cmd or "", ds, str(exc))
+            rows.append({"run": ds.name, "status": "failed", "error": str(exc)})
             continue
         name = tracker or "tracker-cmd"
         write_score(score, out, name, run)
         scores.append(score)
-        rows.append({**summary_row(name, score, run), "run": ds.name})
+        rows.append({"run": ds.name, "status": "ok", **summary_row(name, score, run)})
+        rows[-1]["run"] = ds.name
         s = score.summary()
         speed = f", {run.frames_per_second:.1f} frames/s" if run else ""
         typer.echo(
             f"{ds.name}: MOTA {s['MOTA']:.3f}, IDF1 {s['IDF1']:.3f}, HOTA {s['HOTA']:.3f}{speed}"
         )
     if len(scores) > 1:
-        rows.append({"run": "combined", **combined_summary(scores)})
+        rows.append({"run": "combined", "status": "ok", **combined_summary(scores)})
     if rows:
         write_summary(rows, output / "summary.csv")
     if failed:
@@ -384,6 +388,24 @@ def verify(
     if not report.ok:
         raise MhbenchError(str(report))
     typer.echo(f"ok: {dataset}")
+
+
+@app.command()
+def report(
+    results: Annotated[
+        list[Path], typer.Argument(help="Results folders (mhbench eval -o) or run folders.")
+    ],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Site folder to write.")],
+    open_: Annotated[bool, typer.Option("--open", help="Open the site in a web browser.")] = False,
+    serve: Annotated[
+        bool, typer.Option("--serve", help="Serve the site on localhost until Ctrl-C.")
+    ] = False,
+    port: Annotated[int, typer.Option(help="Port for --serve (0: any free port).")] = 8000,
+) -> None:
+    """Build a static HTML report (leaderboard, run pages, comparisons); print its index path."""
+    from mhbench.reports.command import report as build_report
+
+    build_report(results, output, open_browser=open_, serve=serve, port=port, echo=typer.echo)
 
 
 def main(argv: list[str] | None = None) -> int:

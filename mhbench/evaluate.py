@@ -32,6 +32,7 @@ __all__ = [
     "run_tracker_command",
     "score_predictions",
     "summary_row",
+    "write_failure",
     "write_score",
     "write_summary",
 ]
@@ -198,6 +199,14 @@ def write_score(score: Score, out_dir: str | Path, name: str, run: RunResult | N
     blob = json.dumps(_plain(score), indent=1, sort_keys=True, allow_nan=True) + "\n"
     atomic_write_bytes(out / "results.json", blob.encode())
     write_summary([summary_row(name, score, run)], out / "summary.csv")
+
+
+def write_failure(out_dir: str | Path, tracker: str, dataset: str | Path, message: str) -> None:
+    """``failure.json``: the run of ``tracker`` on ``dataset`` failed with ``message``."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    facts = {"tracker": tracker, "dataset": str(dataset), "status": "failed", "message": message}
+    atomic_write_bytes(out / "failure.json", (json.dumps(facts, indent=1) + "\n").encode())
 
 
 def write_summary(rows: list[dict[str, Any]], path: str | Path) -> None:

@@ -101,7 +101,10 @@ def test_bad_predictions_are_refused_with_rows(
         ("frame,target_id,x,y\n0,1,0,0\n", "line 1 (header): missing column 'z'"),
         ("frame,target_id,x,y,z\n0,1,abc,0,0.9\n", "line 2, column x: 'abc' is not a number"),
         ("frame,target_id,x,y,z\n0,1.5,0,0,0.9\n", "line 2, column target_id: '1.5' is not an"),
-        ("frame,target_id,x,y,z\n0,1,0,0,0.9\n1,1,0,nan,0.9\n", "line 3, column y: missing value (nan)"),
+        (
+            "frame,target_id,x,y,z\n0,1,0,0,0.9\n1,1,0,nan,0.9\n",
+            "line 3, column y: missing value (nan)",
+        ),
         ("frame,target_id,x,y,z\n0,1,0,0,0.9\n1,1,inf,0,0.9\n", "line 3, column x: inf is not"),
         ("frame,target_id,x,y,z\n0,1,0,0,0.9\n0,1,1,0,0.9\n", "duplicate key"),
         ("frame,target_id,x,y,z\n0,1,0,0,0.9\n-1,1,0,0,0.9\n", "line 3"),
@@ -159,6 +162,11 @@ def test_a_raising_tracker_is_recorded_and_the_others_go_on(
     assert "tracker 'oracle' raised RuntimeError: lost the plot" in err
     assert "1 of 2 runs failed" in err
     assert (tmp_path / "res" / "second" / "results.json").is_file()
+    failure = json.loads((tmp_path / "res" / "ds" / "failure.json").read_text())
+    assert "lost the plot" in failure["message"] and failure["tracker"] == "oracle"
+    table = pd.read_csv(tmp_path / "res" / "summary.csv").set_index("run")
+    assert table.loc["ds", "status"] == "failed" and "lost the plot" in table.loc["ds", "error"]
+    assert table.loc["second", "status"] == "ok" and table.loc["second", "MOTA"] == 0.0  # []
 
 
 def test_summary_has_runtime_and_combines_datasets_as_trackeval(tmp_path: Path) -> None:
