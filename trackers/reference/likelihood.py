@@ -1,0 +1,364 @@
+"""Likelihood of the particle hypotheses (paper §3.1.4, Eq. 5-9), vectorised over particles x cameras.
+
+For every particle (a box-centre hypothesis with a velocity) and camera:
+
+- **colour** (Eq. 5): the Bhattacharyya distance ``B`` between the H-S
+  histogram of the hypothesis's image region (the axis-aligned bounds of its
+  projected box, queried from an `IntegralHistogram`) and the target's
+  reference histogram in that camera;
+- **optical flow** (Eq. 7): the distance ``F`` between the hypothesis's
+  projected motion (its centre's projection now minus one frame earlier,
+  ``position - velocity * dt``) and the mean observed motion in its region
+  (an integral image of the `MotionField`, optionally over foreground pixels
+  only), divided by the region's height in pixels, so that ``F`` is
+  dimensionless and the same at every image resolution (a person walking at
+  1.4 m/s seen at 15 frames/s moves about 5% of their height per frame).
+  Eq. 7 is written as a Bhattacharyya distance between flow histograms ``f``
+  and ``f*``, but the text describes a comparison of the hypothesis's motion
+  vector with the motion vectors in its region, which is what is computed.
+
+Per-view distances are combined over the C cameras, each view weighted by how
+much of the target it sees (its visible fraction times its in-frame
+fraction from the occlusion test, §3.1.3: occluded views weigh less), or by
+1 for every view in frame when ``occlusion_weighting`` is off.
+
+**Eq. 6 and 8.** The paper writes ``P ∝ exp(-Σ_M log(B²/λ))`` and calls it a
+Gaussian model of the residual. As written it is ``Π_M λ / B²``, a power
+law that diverges as ``B -> 0`` and does not depend on λ's scale in the
+ranking of hypotheses; a Gaussian in the distance is ``exp(-Σ_M B²/λ)``
+(Pérez et al. 2002, whose histogram likelihood this is). ``form="gaussian"``
+(the default) uses the Gaussian reading; ``form="paper_log"`` evaluates the
+formula as printed, with distances clipped below at ``min_distance``.
+
+**Eq. 9.** The global likelihood is ``W_col P_col + W_flow P_flow``
+(``fusion="sum"``, evaluated in log space); ``fusion="product"`` is the
+alternative log-linear fusion ``P_col^W_col P_flow^W_flow``. Either modality
+is switched off by giving it weight 0, and the flow is left out whenever no
+motion field is available (the first frame, or the flow method ``none``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from mhbench.camera import Camera
+from mhbench.errors import MhbenchError, UserInputError
+
+from .appearance import IntegralHistogram, rect_corners, subsample, sum_rects
+from .occlusion import OcclusionResult, bounding_rects, box_vertices, project_vertices
+from .preprocess import MotionField
+
+__all__ = [
+    "FORMS",
+    "FUSIONS",
+    "CameraCues",
+    "LikelihoodConfig",
+    "LikelihoodResult",
+    "MotionIntegral",
+    "colour_distances",
+    "evaluate",
+    "flow_distances",
+    "fuse",
+    "hypothesis_motion",
+    "hypothesis_rects",
+    "log_likelihood",
+    "view_weights",
+]
+
+Form = Literal["gaussian", "paper_log"]
+Fusion = Literal["sum", "product"]
+FORMS: tuple[str, ...] = ("gaussian", "paper_log")
+FUSIONS: tuple[str, ...] = ("sum", "product")
+
+
+@dataclass(frozen=True)
+class LikelihoodConfig:
+    """Parameters of Eq. 6, 8 and 9.
+
+    ``colour_lambda``: λ of Eq. 6, in units of ``B²`` (the default 0.02 makes
+    a hypothesis with ``B = 0.2`` in one view e^-2 as likely as a perfect
+    match). ``flow_lambda``: λ of Eq. 8, in units of ``F²`` (0.0025: a motion
+    mismatch of 5% of the box height in one view costs e^-1). ``form``:
+    ``gaussian`` or ``paper_log`` (see the module docstring). ``fusion``:
+    ``sum`` (Eq. 9) or ``product``. ``occlusion_weighting``: weigh views by
+    their visible fraction (True) or equally (False). ``min_distance``:
+    lower clip of distances in the ``paper_log`` form.
+    """
+
+    colour_lambda: float = 0.02
+    flow_lambda: float = 0.0025
+    form: Form = "gaussian"
+    fusion: Fusion = "sum"
+    occlusion_weighting: bool = True
+    min_distance: float = 1e-3
+
+    def __post_init__(self) -> None:
+        for name in ("colour_lambda", "flow_lambda", "min_distance"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):
+                raise UserInputError(f"likelihood {name}: expected a number > 0, got {value!r}")
+        if self.form not in FORMS:
+            raise UserInputError(
+                f"likelihood form: expected one of {', '.join(FORMS)}, got {self.form!r}"
+            )
+        if self.fusion not in FUSIONS:
+            raise UserInputError(
+                f"likelihood fusion: expected one of {', '.join(FUSIONS)}, got {self.fusion!r}"
+            )
+
+
+class MotionIntegral:
+    """Integral images of a `MotionField`: the mean motion in any rectangle in O(1).
+
+    ``mask``: optional (H, W) full-resolution foreground mask (non-zero:
+    foreground); the mean is then over foreground cells only.
+    """
+
+    def __init__(self, motion: MotionField, mask: np.ndarray | None = None) -> None:
+        import cv2
+
+        flow = motion.flow.astype(np.float32, copy=False)
+        h, w = flow.shape[:2]
+        weight = np.ones((h, w), dtype=np.float32)
+        if mask is not None:
+            weight = (subsample(mask, motion.scale) != 0).astype(np.float32)
+            if weight.shape != (h, w):
+                raise MhbenchError(
+                    f"MotionIntegral: mask at scale {motion.scale} is {weight.shape}, "
+                    f"the motion field is {(h, w)}"
+                )
+        layers = np.dstack([flow * weight[..., None], weight])
+        table = cv2.integral(layers, sdepth=cv2.CV_64F)  # (h+1, w+1, 3)
+        self.shape = (h, w)
+        self.scale = motion.scale
+        self.table = np.ascontiguousarray(np.moveaxis(table, -1, 0).reshape(3, -1))
+
+    def mean(self, rects: np.ndarray) -> np.ndarray:
+        """Mean motion (R, 2) px/frame in rectangles (R, 4) ``(x0, y0, x1, y1)``; 0 where empty."""
+        sums = sum_rects(self.table, rect_corners(rects, self.scale, self.shape))
+        count = sums[:, 2:3]
+        return np.where(count > 0.5, sums[:, :2] / np.maximum(count, 1.0), 0.0)
+
+
+@dataclass(frozen=True)
+class CameraCues:
+    """One camera's query structures for one frame: its `IntegralHistogram` and,
+    when a motion field exists, its `MotionIntegral`."""
+
+    histogram: IntegralHistogram
+    motion: MotionIntegral | None = None
+
+
+def hypothesis_rects(
+    cameras: Sequence[Camera], positions: np.ndarray, sizes: ArrayLike
+) -> np.ndarray:
+    """Axis-aligned image regions (C, T, n, 4) of T x n box hypotheses, pixels.
+
+    ``positions``: (T, n, 3) box centres, metres; ``sizes``: (T, 3) or (3,)
+    ``(width, depth, height)`` per target (boxes face world +x).
+    """
+    T, n = positions.shape[:2]
+    size = np.broadcast_to(np.asarray(sizes, dtype=np.float64), (T, 3))
+    per_particle = np.repeat(size, n, axis=0)
+    uv = project_vertices(cameras, box_vertices(positions.reshape(-1, 3), per_particle))
+    return bounding_rects(uv).reshape(len(cameras), T, n, 4)
+
+
+def hypothesis_motion(cameras: Sequence[Camera], states: np.ndarray, dt: float) -> np.ndarray:
+    """Projected motion (C, T, n, 2) px/frame of hypotheses (T, n, 6) over the last ``dt`` s.
+
+    The centre's projection now minus that of ``position - velocity * dt``.
+    """
+    now = states[..., :3].reshape(-1, 3)
+    before = now - states[..., 3:].reshape(-1, 3) * dt
+    shape = (*states.shape[:2], 2)
+    return np.stack([(cam.project(now) - cam.project(before)).reshape(shape) for cam in cameras])
+
+
+def colour_distances(
+    cues: Sequence[CameraCues], rects: np.ndarray, reference: np.ndarray
+) -> np.ndarray:
+    """Eq. 5 per hypothesis and camera: Bhattacharyya distances (T, n, C) in [0, 1].
+
+    ``rects``: (C, T, n, 4) from `hypothesis_rects`; ``reference``: (T, C, L)
+    reference vectors (`IntegralHistogram.histograms`). With several parts
+    the coefficient is the mean of the parts' coefficients. An empty region
+    (outside the image, or no counted pixel) has distance 1.
+    """
+    C, T, n = rects.shape[:3]
+    out = np.empty((T, n, C))
+    for m, cue in enumerate(cues):
+        counts = cue.histogram.part_counts(rects[m].reshape(-1, 4))  # (T*n, k, B)
+        k, B = counts.shape[1:]
+        counts = counts.reshape(T, n, k, B)
+        total = counts.sum(axis=-1)
+        # Σ sqrt(q*_k p_k) with p_k = counts / total, without normalising every histogram;
+        # the reference's parts carry weight 1/k each, so sqrt(k q*) is the part's own.
+        q = np.sqrt(reference[:, m].reshape(T, k, B) * k)
+        coef = np.einsum("tnkb,tkb->tnk", np.sqrt(counts), q)
+        coef /= np.sqrt(np.where(total > 0.0, total, 1.0))
+        out[..., m] = np.sqrt(np.clip(1.0 - coef.mean(axis=-1), 0.0, 1.0))
+    return out
+
+
+def flow_distances(
+    cues: Sequence[CameraCues], rects: np.ndarray, predicted: np.ndarray
+) -> np.ndarray:
+    """Flow distance ``F`` (T, n, C) per hypothesis and camera (module docstring).
+
+    ``rects``: (C, T, n, 4); ``predicted``: (C, T, n, 2) from
+    `hypothesis_motion`. NaN for cameras without a motion field or where the
+    projected motion is undefined.
+    """
+    C, T, n = rects.shape[:3]
+    out = np.full((T, n, C), np.nan)
+    for m, cue in enumerate(cues):
+        if cue.motion is None:
+            continue
+        r = rects[m].reshape(-1, 4)
+        observed = cue.motion.mean(r).reshape(T, n, 2)
+        height = np.maximum(rects[m, ..., 3] - rects[m, ..., 1], 1.0)
+        out[..., m] = np.linalg.norm(predicted[m] - observed, axis=-1) / height
+    return out
+
+
+def view_weights(occlusion: OcclusionResult, occlusion_weighting: bool = True) -> np.ndarray:
+    """Weight (T, C) of each target's view: visible x in-frame fraction, or 1 where in frame."""
+    if occlusion_weighting:
+        return occlusion.weight
+    return (occlusion.in_frame_fraction > 0.0).astype(np.float64)
+
+
+def log_likelihood(
+    distances: np.ndarray,
+    weights: np.ndarray,
+    lam: float,
+    form: Form = "gaussian",
+    min_distance: float = 1e-3,
+) -> np.ndarray:
+    """Eq. 6 / 8: log-likelihood (T, n) from distances (T, n, C) and view weights (T, C).
+
+    ``gaussian``: ``-Σ_m w_m d_m² / λ``; ``paper_log``: ``-Σ_m w_m log(d_m² /
+    λ)`` with ``d`` clipped to ``min_distance``. Views with weight 0 or a NaN
+    distance do not count; with none counting the result is 0 (no information).
+    """
+    w = np.broadcast_to(weights[:, None, :], distances.shape)
+    use = (w > 0.0) & np.isfinite(distances)
+    d = np.where(use, distances, 1.0)
+    if form == "gaussian":
+        terms = d * d / lam
+    elif form == "paper_log":
+        dc = np.maximum(d, min_distance)
+        terms = np.log(dc * dc / lam)
+    else:
+        raise UserInputError(f"likelihood form: expected one of {', '.join(FORMS)}, got {form!r}")
+    return -np.where(use, w * terms, 0.0).sum(axis=-1)
+
+
+def fuse(
+    log_colour: np.ndarray | None,
+    log_flow: np.ndarray | None,
+    w_colour: ArrayLike = 0.5,
+    w_flow: ArrayLike = 0.5,
+    fusion: Fusion = "sum",
+) -> np.ndarray:
+    """Eq. 9: the global log-likelihood (T, n) of the per-modality ones (T, n).
+
+    ``w_colour``, ``w_flow``: scalars or per-target (T,) weights (normalised
+    here to sum 1). A modality given as None, or with weight 0 for a target,
+    is left out for it; with both left out the result is 0 (no information).
+    """
+    shape = next((a.shape for a in (log_colour, log_flow) if a is not None), None)
+    if shape is None:
+        raise MhbenchError("fuse: at least one modality is needed")
+    wc = np.broadcast_to(np.asarray(w_colour, dtype=np.float64), shape[:1]).copy()
+    wf = np.broadcast_to(np.asarray(w_flow, dtype=np.float64), shape[:1]).copy()
+    if np.any(wc < 0) or np.any(wf < 0):
+        raise UserInputError(f"fusion weights must be >= 0, got {wc.tolist()}, {wf.tolist()}")
+    if log_colour is None:
+        wc[:] = 0.0
+    if log_flow is None:
+        wf[:] = 0.0
+    total = wc + wf
+    wc = np.where(total > 0, wc / np.where(total > 0, total, 1.0), 0.0)[:, None]
+    wf = np.where(total > 0, wf / np.where(total > 0, total, 1.0), 0.0)[:, None]
+    lc = np.zeros(shape) if log_colour is None else log_colour
+    lf = np.zeros(shape) if log_flow is None else log_flow
+    if fusion == "product":
+        return wc * lc + wf * lf
+    if fusion != "sum":
+        raise UserInputError(f"fusion: expected one of {', '.join(FUSIONS)}, got {fusion!r}")
+    with np.errstate(divide="ignore"):
+        a = np.where(wc > 0, np.log(wc) + lc, -np.inf)
+        b = np.where(wf > 0, np.log(wf) + lf, -np.inf)
+    return np.where(total[:, None] > 0, np.logaddexp(a, b), 0.0)
+
+
+@dataclass(frozen=True)
+class LikelihoodResult:
+    """Everything one evaluation computed, for the tracker and for diagnostics.
+
+    ``log_global``: (T, n) the fused log-likelihood (Eq. 9); ``log_colour``,
+    ``log_flow``: (T, n) per modality (None when left out);
+    ``colour_distance``, ``flow_distance``: (T, n, C) Eq. 5 / 7 distances;
+    ``rects``: (C, T, n, 4) the hypotheses' image regions.
+    """
+
+    log_global: np.ndarray
+    log_colour: np.ndarray | None
+    log_flow: np.ndarray | None
+    colour_distance: np.ndarray | None
+    flow_distance: np.ndarray | None
+    rects: np.ndarray
+
+
+def evaluate(
+    cameras: Sequence[Camera],
+    cues: Sequence[CameraCues],
+    states: np.ndarray,
+    sizes: ArrayLike,
+    reference: np.ndarray,
+    reference_valid: np.ndarray,
+    view_weight: np.ndarray,
+    dt: float,
+    config: LikelihoodConfig | None = None,
+    *,
+    w_colour: ArrayLike = 0.5,
+    w_flow: ArrayLike = 0.5,
+) -> LikelihoodResult:
+    """The likelihood of every particle (Eq. 5-9).
+
+    ``states``: (T, n, 6) particles; ``sizes``: (T, 3) or (3,) box sizes;
+    ``reference``: (T, C, B) reference histograms; ``reference_valid``: (T,
+    C) bool (views without a reference do not count in the colour term);
+    ``view_weight``: (T, C) from `view_weights`; ``dt``: frame interval, s;
+    ``w_colour``, ``w_flow``: Eq. 9 weights, scalars or (T,).
+    """
+    config = config or LikelihoodConfig()
+    if len(cues) != len(cameras):
+        raise MhbenchError(f"likelihood: {len(cameras)} cameras but {len(cues)} cue sets")
+    rects = hypothesis_rects(cameras, states[..., :3], sizes)
+    use_colour = np.any(np.asarray(w_colour) > 0)
+    use_flow = np.any(np.asarray(w_flow) > 0) and any(c.motion is not None for c in cues)
+    colour_d = flow_d = log_c = log_f = None
+    if use_colour:
+        colour_d = colour_distances(cues, rects, reference)
+        weight = view_weight * reference_valid
+        log_c = log_likelihood(
+            colour_d, weight, config.colour_lambda, config.form, config.min_distance
+        )
+    if use_flow:
+        flow_d = flow_distances(cues, rects, hypothesis_motion(cameras, states, dt))
+        log_f = log_likelihood(
+            flow_d, view_weight, config.flow_lambda, config.form, config.min_distance
+        )
+    if log_c is None and log_f is None:
+        log_g = np.zeros(states.shape[:2])
+    else:
+        log_g = fuse(log_c, log_f, w_colour, w_flow, config.fusion)
+    return LikelihoodResult(log_g, log_c, log_f, colour_d, flow_d, rects)

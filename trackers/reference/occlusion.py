@@ -1,0 +1,252 @@
+"""Occlusion test (paper §3.1.3, Eq. 1-3): which part of each target every camera sees.
+
+Each target is a 3D box (Eq. 1: its 8 vertices ``V_n``) projected into every
+camera (Eq. 2: ``r_j = K [R | T] v_j``, here through `mhbench.camera.Camera`,
+lens distortion included); the projected vertices span the target's image
+region ``l_n`` (Eq. 3). The targets are then painted into a label map per
+camera from the farthest to the nearest (Euclidean distance from the camera
+centre to the box centre, as §3.1.3 says), and a target's visible fraction
+in a camera is the share of its region's pixels that still carry its label.
+
+The region (``OcclusionConfig.region``):
+
+- ``hull``: the convex hull of the 8 projected vertices, which is exactly the
+  silhouette of a box under a pinhole camera (the default: it is the area the
+  box covers, neither more nor less);
+- ``obb``: the paper's oriented bounding box of the projected vertices (the
+  minimum-area rectangle, ``cv2.minAreaRect``), which also covers the empty
+  corners around a tilted box's hexagonal silhouette;
+- ``aabb``: the axis-aligned bounding rectangle, the region the histogram and
+  flow queries use (integral images need axis-aligned rectangles).
+
+Label maps are painted at ``scale`` times the image resolution (a quarter by
+default: a 640x480 camera paints 160x120 cells, a standing person at 5 m
+still covers about 12x35 of them).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from mhbench.camera import Camera
+from mhbench.errors import UserInputError
+
+__all__ = [
+    "REGIONS",
+    "OcclusionConfig",
+    "OcclusionResult",
+    "bounding_rects",
+    "box_vertices",
+    "occlusion_test",
+    "project_vertices",
+    "raster_convex",
+]
+
+Region = Literal["hull", "obb", "aabb"]
+REGIONS: tuple[str, ...] = ("hull", "obb", "aabb")
+
+# Vertex j of a box has corner signs (bit 0: along depth, bit 1: across, bit 2: up).
+_CORNERS = np.array(
+    [[(j & 1) * 2 - 1, (j >> 1 & 1) * 2 - 1, (j >> 2 & 1) * 2 - 1] for j in range(8)]
+)
+
+
+def box_vertices(centres: ArrayLike, sizes: ArrayLike, yaw: ArrayLike | None = None) -> np.ndarray:
+    """The 8 vertices (N, 8, 3) of N boxes (Eq. 1), world frame, metres.
+
+    ``centres``: (N, 3) box centres. ``sizes``: (N, 3) or (3,) ``(width,
+    depth, height)`` as in ``trajectories.csv`` (width across the facing
+    direction, depth along it, height along world z). ``yaw``: (N,) facing
+    direction from world +x, radians; None faces +x (depth along x, width
+    along y). Vertex ``j`` is at corner signs ``(j & 1, j >> 1 & 1, j >> 2 &
+    1)`` along (depth, width, height).
+    """
+    c = np.asarray(centres, dtype=np.float64).reshape(-1, 3)
+    half = np.broadcast_to(np.asarray(sizes, dtype=np.float64), c.shape) / 2.0
+    # per-box offsets in the box frame: (N, 8, 3) with columns (along, across, up)
+    local = _CORNERS[None, :, :] * half[:, None, [1, 0, 2]]
+    if yaw is None:
+        return c[:, None, :] + local
+    th = np.broadcast_to(np.asarray(yaw, dtype=np.float64), c.shape[:1])
+    cos, sin = np.cos(th)[:, None], np.sin(th)[:, None]
+    x = local[..., 0] * cos - local[..., 1] * sin
+    y = local[..., 0] * sin + local[..., 1] * cos
+    return c[:, None, :] + np.stack([x, y, local[..., 2]], axis=-1)
+
+
+def project_vertices(cameras: Sequence[Camera], vertices: np.ndarray) -> np.ndarray:
+    """Pixel positions (C, N, 8, 2) of box vertices (N, 8, 3) in each camera (Eq. 2).
+
+    NaN where a vertex is behind a camera (see `Camera.project`).
+    """
+    pts = vertices.reshape(-1, 3)
+    return np.stack([cam.project(pts) for cam in cameras]).reshape(
+        len(cameras), *vertices.shape[:-1], 2
+    )
+
+
+def bounding_rects(uv: np.ndarray) -> np.ndarray:
+    """Axis-aligned bounds ``(x0, y0, x1, y1)`` (..., 4) of projected vertices (..., 8, 2), px.
+
+    All NaN where any vertex is NaN (a box reaching behind the camera).
+    """
+    lo, hi = uv.min(axis=-2), uv.max(axis=-2)
+    return np.concatenate([lo, hi], axis=-1)
+
+
+@dataclass(frozen=True)
+class OcclusionConfig:
+    """``region``: ``hull``, ``obb`` or ``aabb`` (see the module docstring);
+    ``scale``: label-map resolution as a fraction of the image's, in (0, 1]."""
+
+    region: Region = "hull"
+    scale: float = 0.25
+
+    def __post_init__(self) -> None:
+        if self.region not in REGIONS:
+            raise UserInputError(
+                f"occlusion region: expected one of {', '.join(REGIONS)}, got {self.region!r}"
+            )
+        if not 0.0 < self.scale <= 1.0:
+            raise UserInputError(
+                f"occlusion scale: expected a number in (0, 1], got {self.scale!r}"
+            )
+
+
+@dataclass(frozen=True)
+class OcclusionResult:
+    """The occlusion test of N targets in C cameras.
+
+    ``visible_fraction``: (N, C) share of the target's region inside the
+    image that no nearer target covers, in [0, 1] (0 when none of it is in
+    the image). ``in_frame_fraction``: (N, C) share of the region's area
+    inside the image. ``distance``: (N, C) camera centre to box centre,
+    metres. ``order``: (C, N) target indices from the farthest to the
+    nearest, the painting order. ``rects``: (N, C, 4) axis-aligned bounds
+    ``(x0, y0, x1, y1)`` of the projected box, pixels, not clipped; NaN when
+    the box reaches behind the camera. ``labels``: per camera a (h, w) int16
+    map at ``scale`` (-1: no target, else the nearest target's index).
+    """
+
+    visible_fraction: np.ndarray
+    in_frame_fraction: np.ndarray
+    distance: np.ndarray
+    order: np.ndarray
+    rects: np.ndarray
+    labels: tuple[np.ndarray, ...]
+
+    @property
+    def weight(self) -> np.ndarray:
+        """(N, C) share of the whole region that is seen: in frame and not occluded."""
+        return self.visible_fraction * self.in_frame_fraction
+
+
+def _region_polygon(points: np.ndarray, region: Region) -> np.ndarray:
+    """Convex polygon (k, 2) float32 of a target's region from its projected vertices (8, 2)."""
+    import cv2
+
+    p = points.astype(np.float32)
+    if region == "hull":
+        return cv2.convexHull(p).reshape(-1, 2)
+    if region == "obb":
+        return cv2.boxPoints(cv2.minAreaRect(p)).astype(np.float32)
+    (x0, y0), (x1, y1) = p.min(axis=0), p.max(axis=0)
+    return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=np.float32)
+
+
+def raster_convex(poly: np.ndarray, shape: tuple[int, int]) -> tuple[int, np.ndarray] | None:
+    """Cells of an (h, w) grid whose centre lies in a convex polygon (k, 2) (x, y), cell units.
+
+    Cell ``(c, r)`` is centred on ``(c, r)``; centres on the boundary count as
+    inside. Returns ``(r0, mask)``: ``mask`` (n_rows, w) bool covers rows
+    ``r0 .. r0 + n_rows - 1``; None when no cell centre is inside.
+    """
+    h, w = shape
+    y_lo, y_hi = float(poly[:, 1].min()), float(poly[:, 1].max())
+    r0, r1 = max(0, math.ceil(y_lo)), min(h - 1, math.floor(y_hi))
+    if r1 < r0:
+        return None
+    y = np.arange(r0, r1 + 1, dtype=np.float64)[:, None]
+    p, q = poly, np.roll(poly, -1, axis=0)
+    dy = q[:, 1] - p[:, 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (y - p[:, 1]) / dy  # (rows, edges)
+        x = p[:, 0] + t * (q[:, 0] - p[:, 0])
+    crosses = (dy != 0.0) & (t >= 0.0) & (t <= 1.0)
+    x_left = np.where(crosses, x, np.inf).min(axis=1, keepdims=True)
+    x_right = np.where(crosses, x, -np.inf).max(axis=1, keepdims=True)
+    cols = np.arange(w, dtype=np.float64)
+    mask = (cols >= x_left) & (cols <= x_right)
+    return (r0, mask) if mask.any() else None
+
+
+def _in_frame_fraction(poly: np.ndarray, width: int, height: int) -> float:
+    """Exact share of a convex polygon's area inside the image ``[-0.5, W-0.5) x [-0.5, H-0.5)``."""
+    import cv2
+
+    area = float(cv2.contourArea(poly))
+    if area <= 0.0:
+        return 0.0
+    frame = np.array(
+        [[-0.5, -0.5], [width - 0.5, -0.5], [width - 0.5, height - 0.5], [-0.5, height - 0.5]],
+        dtype=np.float32,
+    )
+    inside, _ = cv2.intersectConvexConvex(poly, frame)
+    return min(1.0, max(0.0, float(inside) / area))
+
+
+def occlusion_test(
+    cameras: Sequence[Camera],
+    centres: ArrayLike,
+    sizes: ArrayLike,
+    yaw: ArrayLike | None = None,
+    config: OcclusionConfig | None = None,
+) -> OcclusionResult:
+    """Visible fraction of N boxes in every camera, painted far to near (§3.1.3).
+
+    ``centres``: (N, 3) box centres, metres; ``sizes``: (N, 3) or (3,)
+    ``(width, depth, height)``; ``yaw``: (N,) radians or None (see
+    `box_vertices`).
+    """
+    config = config or OcclusionConfig()
+    c = np.asarray(centres, dtype=np.float64).reshape(-1, 3)
+    n, n_cams = len(c), len(cameras)
+    uv = project_vertices(cameras, box_vertices(c, sizes, yaw))  # (C, N, 8, 2)
+    visible = np.zeros((n, n_cams))
+    in_frame = np.zeros((n, n_cams))
+    distance = np.stack([np.linalg.norm(c - cam.center, axis=1) for cam in cameras], axis=1)
+    order = np.argsort(-distance.T, axis=1, kind="stable")
+    labels = []
+    s = config.scale
+    for m, cam in enumerate(cameras):
+        h, w = max(1, round(cam.height * s)), max(1, round(cam.width * s))
+        label = np.full((h, w), -1, dtype=np.int16)
+        full_px = np.zeros(n)
+        for i in order[m]:  # far to near: nearer targets paint over farther ones
+            if not np.all(np.isfinite(uv[m, i])):
+                continue  # reaches behind the camera: not seen
+            poly = _region_polygon(uv[m, i], config.region)
+            in_frame[i, m] = _in_frame_fraction(poly, cam.width, cam.height)
+            # full-resolution pixel u is label cell (u + 0.5) * s - 0.5
+            cells = raster_convex((poly.astype(np.float64) + 0.5) * s - 0.5, (h, w))
+            if cells is not None:
+                r0, mask = cells
+                full_px[i] = np.count_nonzero(mask)
+                label[r0 : r0 + len(mask)][mask] = i
+        counts = np.bincount(label.ravel() + 1, minlength=n + 1)[1:]
+        visible[:, m] = np.where(full_px > 0, counts / np.maximum(full_px, 1), 0.0)
+        labels.append(label)
+    return OcclusionResult(
+        visible_fraction=visible,
+        in_frame_fraction=in_frame,
+        distance=distance,
+        order=order,
+        rects=bounding_rects(uv).transpose(1, 0, 2),
+        labels=tuple(labels),
+    )
