@@ -67,7 +67,10 @@ class CwnaMotion:
     box centre's height constant, as a walking person's is.
     """
 
-    accel_std: tuple[float, float, float] = (5.0, 5.0, 0.0)
+    accel_std: tuple[float, float, float] | float = (5.0, 5.0, 0.0)
+
+    def __post_init__(self) -> None:
+        _vector3(self.accel_std, "accel_std")
 
     def propagate(self, states: np.ndarray, dt: float, rng: np.random.Generator) -> np.ndarray:
         """States (..., 6) one interval ``dt`` (s) later, each with its own random acceleration."""
