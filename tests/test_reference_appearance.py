@@ -8,8 +8,8 @@ import pytest
 from mhbench.errors import UserInputError
 from mhbench.trackers.reference.appearance import (
     EXCLUDED,
+    BinnedImage,
     HistogramConfig,
-    IntegralHistogram,
     bhattacharyya_coefficient,
     bhattacharyya_distance,
     bin_image,
@@ -70,7 +70,8 @@ def test_integral_counts_equal_brute_force(scale):
     hsv = random_hsv()
     cfg = HistogramConfig(h_bins=6, s_bins=5, scale=scale, parts=1)
     bins = bin_image(hsv, cfg)
-    ih = IntegralHistogram(bins, cfg)
+    image = BinnedImage(bins, cfg)
+    ih = image.integral()  # the whole image
     rng = np.random.default_rng(1)
     x0, y0 = rng.uniform(-10, 60, 50), rng.uniform(-10, 45, 50)
     rects = np.stack([x0, y0, x0 + rng.uniform(0, 30, 50), y0 + rng.uniform(0, 30, 50)], 1)
@@ -81,6 +82,31 @@ def test_integral_counts_equal_brute_force(scale):
     np.testing.assert_array_equal(got, want)
     assert got[0].sum() == bins.size and got[1].sum() == 0
     assert np.all(ih.counts(np.full((1, 4), np.nan)) == 0)
+    # an integral over the window the rectangles span gives the same counts
+    some = np.array([[10.0, 10.0, 20.0, 18.0], [12.0, 5.0, 25.0, 15.0]])
+    local = image.integral(some)
+    np.testing.assert_array_equal(
+        local.counts(some), [brute_counts(bins, r, scale, cfg.n_bins) for r in some]
+    )
+    r0, c0, r1, c1 = local.window
+    assert (r1 - r0) * (c1 - c0) < bins.size / 4
+    # direct counting (for a few rectangles) agrees, band by band
+    np.testing.assert_array_equal(image.part_counts(rects)[:, 0], want)
+
+
+def test_integral_of_selected_bins_and_the_total():
+    hsv = random_hsv()
+    hsv[:10, :, 1] = 5  # low saturation: excluded below
+    cfg = HistogramConfig(h_bins=4, s_bins=4, min_saturation=10, scale=0.5)
+    image = BinnedImage.from_hsv(hsv, cfg)
+    rects = np.array([[0.0, 0.0, 63.0, 47.0], [5.0, 3.0, 30.0, 40.0], [40.0, 30.0, 50.0, 45.0]])
+    full = image.integral(rects).counts(rects)
+    chosen = np.array([1, 7, 15])
+    sums = image.integral(rects, chosen).sums(rects)
+    np.testing.assert_array_equal(sums[:, :3], full[:, chosen])
+    # the last column counts every cell that is not excluded
+    np.testing.assert_array_equal(sums[:, 3], full.sum(axis=1))
+    assert sums[0, 3] == np.count_nonzero(image.bins != EXCLUDED) < image.bins.size
 
 
 def test_parts_are_stacked_bands():
@@ -88,19 +114,19 @@ def test_parts_are_stacked_bands():
     hsv[:20, :, :2] = (0, 255)  # top half red, saturated: bin 9
     hsv[20:, :, :2] = (120, 255)  # bottom half blue: bin (120*10//180)*10 + 9 = 69
     cfg = HistogramConfig(scale=1.0, parts=2, background_bin=False)
-    ih = IntegralHistogram.from_hsv(hsv, cfg)
+    image = BinnedImage.from_hsv(hsv, cfg)
     rect = np.array([[-0.5, -0.5, 19.5, 39.5]])
-    parts = ih.part_counts(rect)[0]
+    parts = image.part_counts(rect)[0]
     assert parts[0, 9] == 400 and parts[1, 69] == 400
-    vec = ih.histograms(rect)[0]
+    vec = image.histograms(rect)[0]
     assert vec.shape == (200,) and vec.sum() == pytest.approx(1.0)
     assert vec[9] == 0.5 and vec[100 + 69] == 0.5
     # the same colours upside down match only in the bins they share: coefficient 0
-    flipped = IntegralHistogram.from_hsv(hsv[::-1].copy(), cfg).histograms(rect)[0]
+    flipped = BinnedImage.from_hsv(hsv[::-1].copy(), cfg).histograms(rect)[0]
     assert bhattacharyya_coefficient(vec, flipped) == 0.0
     single = HistogramConfig(scale=1.0, parts=1, background_bin=False)
-    a = IntegralHistogram.from_hsv(hsv, single).histograms(rect)[0]
-    b = IntegralHistogram.from_hsv(hsv[::-1].copy(), single).histograms(rect)[0]
+    a = BinnedImage.from_hsv(hsv, single).histograms(rect)[0]
+    b = BinnedImage.from_hsv(hsv[::-1].copy(), single).histograms(rect)[0]
     assert bhattacharyya_distance(a, b) == pytest.approx(0.0, abs=1e-7)
 
 

@@ -9,7 +9,7 @@ import pytest
 
 from mhbench.camera import Camera
 from mhbench.errors import UserInputError
-from mhbench.trackers.reference.appearance import HistogramConfig, IntegralHistogram
+from mhbench.trackers.reference.appearance import BinnedImage, HistogramConfig
 from mhbench.trackers.reference.likelihood import (
     CameraCues,
     LikelihoodConfig,
@@ -55,9 +55,9 @@ def scene_images(cams: list[Camera]) -> list[np.ndarray]:
 
 def cues_and_reference(cfg: HistogramConfig):
     cams = cameras()
-    cues = [CameraCues(IntegralHistogram.from_hsv(to_hsv(img), cfg)) for img in scene_images(cams)]
+    cues = [CameraCues(BinnedImage.from_hsv(to_hsv(img), cfg)) for img in scene_images(cams)]
     rects = hypothesis_rects(cams, TRUTH[None, None, :], SIZE)
-    reference = np.stack([c.histogram.histograms(rects[m, 0]) for m, c in enumerate(cues)], axis=1)
+    reference = np.stack([c.image.histograms(rects[m, 0]) for m, c in enumerate(cues)], axis=1)
     return cams, cues, reference  # reference: (T=1, C=2, L)
 
 
@@ -88,8 +88,8 @@ def test_two_parts_tell_swapped_colours_apart():
     rect_flipped = rects.copy()
     rect_flipped[..., 1], rect_flipped[..., 3] = H - 1 - rects[..., 3], H - 1 - rects[..., 1]
     for cfg, same in ((cfg1, True), (cfg2, False)):
-        ref = IntegralHistogram.from_hsv(to_hsv(img), cfg).histograms(rects[0, 0])[None, None]
-        cue = CameraCues(IntegralHistogram.from_hsv(to_hsv(flipped), cfg))
+        ref = BinnedImage.from_hsv(to_hsv(img), cfg).histograms(rects[0, 0])[None, None]
+        cue = CameraCues(BinnedImage.from_hsv(to_hsv(flipped), cfg))
         d = colour_distances([cue], rect_flipped, ref)[0, 0, 0]
         assert (d < 0.05) == same
 
@@ -154,7 +154,7 @@ def test_flow_distance_is_zero_for_the_true_velocity():
     flow[..., 0] = 3.0
     cues = [
         CameraCues(
-            IntegralHistogram.from_hsv(np.zeros((H, W, 3), np.uint8), HistogramConfig()),
+            BinnedImage.from_hsv(np.zeros((H, W, 3), np.uint8), HistogramConfig()),
             MotionIntegral(MotionField(flow=flow, scale=0.5)),
         )
     ]
@@ -166,7 +166,7 @@ def test_flow_distance_is_zero_for_the_true_velocity():
     d = flow_distances(cues, rects, predicted)
     height = rects[0, 0, 1, 3] - rects[0, 0, 1, 1]
     np.testing.assert_allclose(d[0, :, 0], [0.0, 3.0 / height], atol=1e-9)
-    no_motion = [CameraCues(cues[0].histogram, None)]
+    no_motion = [CameraCues(cues[0].image, None)]
     assert np.all(np.isnan(flow_distances(no_motion, rects, predicted)))
 
 

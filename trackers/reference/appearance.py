@@ -21,17 +21,22 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from mhbench.errors import UserInputError
 
 __all__ = [
     "EXCLUDED",
+    "BinnedImage",
     "HistogramConfig",
     "IntegralHistogram",
+    "band_rects",
     "bhattacharyya_coefficient",
     "bhattacharyya_distance",
     "bin_image",
+    "cell_ranges",
     "normalise",
+    "range_windows",
     "rect_corners",
     "subsample",
     "sum_rects",
@@ -64,7 +69,7 @@ class HistogramConfig:
     s_bins: int = 10
     min_saturation: int = 0
     min_value: int = 0
-    scale: float = 0.5
+    scale: float = 0.25
     background_bin: bool = True
     parts: int = 2
 
@@ -158,81 +163,99 @@ def _subsample(image: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndar
     return image[rows[:, None], cols[None, :]]
 
 
-def rect_corners(rects: np.ndarray, scale: float, shape: tuple[int, int]) -> np.ndarray:
-    """Flat indices (4, R) into an (h+1, w+1) integral table of the cells in each rectangle.
+def cell_ranges(rects: np.ndarray, scale: float, shape: tuple[int, int]) -> np.ndarray:
+    """Half-open cell ranges ``(r0, c0, r1, c1)`` (..., 4) int of rectangles (..., 4) on an (h, w) grid.
 
-    ``rects``: (R, 4) ``(x0, y0, x1, y1)`` in full-resolution pixels,
-    inclusive; a cell counts when its centre lies in the rectangle. Rows are
-    the corners ``(y1, x1), (y0, x1), (y1, x0), (y0, x0)`` of the half-open
-    cell ranges, so a sum is ``T[0] - T[1] - T[2] + T[3]``. Rectangles with
-    NaN or no cell inside give equal corners (a sum of 0).
+    ``rects``: ``(x0, y0, x1, y1)`` in full-resolution pixels, inclusive; a
+    cell counts when its centre lies in the rectangle (see `HistogramConfig`
+    for the cell centres). Ranges are clipped to the grid; a rectangle with
+    NaN or no cell inside gets an empty range.
     """
     h, w = shape
-    r = np.asarray(rects, dtype=np.float64).reshape(-1, 4)
-    cell = (r + 0.5) * scale - 0.5
-    bad = ~np.all(np.isfinite(cell), axis=1)
-    cell[bad] = 0.0
-    lo = np.ceil(cell[:, :2])
-    hi = np.floor(cell[:, 2:]) + 1.0
-    c0 = np.clip(lo[:, 0], 0, w).astype(np.intp)
-    r0 = np.clip(lo[:, 1], 0, h).astype(np.intp)
-    c1 = np.maximum(np.clip(hi[:, 0], 0, w).astype(np.intp), c0)
-    r1 = np.maximum(np.clip(hi[:, 1], 0, h).astype(np.intp), r0)
-    c1[bad], r1[bad] = c0[bad], r0[bad]
-    stride = w + 1
+    cell = (np.asarray(rects, dtype=np.float64) + 0.5) * scale - 0.5
+    bad = ~np.isfinite(cell).all(axis=-1)
+    limit = np.array([w, h], dtype=np.float64)
+    lo = np.clip(np.ceil(cell[..., :2]), 0.0, limit)
+    hi = np.maximum(np.clip(np.floor(cell[..., 2:]) + 1.0, 0.0, limit), lo)
+    out = np.concatenate([lo[..., ::-1], hi[..., ::-1]], axis=-1)  # (x, y) -> (row, column)
+    out[bad] = 0.0
+    return out.astype(np.intp)
+
+
+def range_windows(ranges: np.ndarray) -> np.ndarray:
+    """The smallest window ``(r0, c0, r1, c1)`` (G, 4) holding each group's cell ranges (G, R, 4)."""
+    return np.concatenate([ranges[..., :2].min(axis=-2), ranges[..., 2:].max(axis=-2)], axis=-1)
+
+
+def rect_corners(ranges: np.ndarray, window: ArrayLike) -> np.ndarray:
+    """Flat indices (4, ...) into the integral table of ``window`` for cell ranges (..., 4).
+
+    ``window``: ``(r0, c0, r1, c1)`` (4,) or broadcastable (..., 4), the
+    half-open cell window a table covers (its table is (r1 - r0 + 1, c1 - c0
+    + 1), flattened). Ranges are clipped to the window. Rows are the corners
+    ``(r1, c1), (r0, c1), (r1, c0), (r0, c0)``, so a sum is ``T[0] - T[1] -
+    T[2] + T[3]``.
+    """
+    win = np.asarray(window, dtype=np.intp)
+    origin = np.concatenate([win[..., :2], win[..., :2]], axis=-1)
+    local = np.clip(ranges, origin, np.concatenate([win[..., 2:], win[..., 2:]], axis=-1)) - origin
+    r0, c0 = local[..., 0], local[..., 1]
+    r1, c1 = np.maximum(local[..., 2], r0), np.maximum(local[..., 3], c0)
+    stride = (win[..., 3] - win[..., 1] + 1)[..., None] if win.ndim > 1 else win[3] - win[1] + 1
     return np.stack([r1 * stride + c1, r0 * stride + c1, r1 * stride + c0, r0 * stride + c0])
 
 
 def sum_rects(table: np.ndarray, corners: np.ndarray) -> np.ndarray:
-    """Per-rectangle sums (R, K) from K flattened integral images (K, (h+1)*(w+1)).
+    """Per-rectangle sums (R, K) from a flattened integral table ((h+1)*(w+1), K).
 
     ``corners``: (4, R) from `rect_corners`.
     """
-    t = np.take(table, corners, axis=1)  # (K, 4, R)
-    return (t[:, 0] - t[:, 1] - t[:, 2] + t[:, 3]).T
+    t = np.take(table, corners.ravel(), axis=0).reshape(4, corners.shape[1], -1)
+    out = t[0] - t[1]
+    out -= t[2]
+    out += t[3]
+    return out
 
 
-class IntegralHistogram:
-    """Integral histogram of a bin image: any rectangle's H-S histogram in O(bins).
+def band_rects(rects: np.ndarray, parts: int) -> np.ndarray:
+    """Each rectangle (R, 4) cut into ``parts`` horizontal bands of equal height (R, parts, 4),
+    top first."""
+    r = np.asarray(rects, dtype=np.float64).reshape(-1, 4)
+    edges = r[:, 1:2] + (r[:, 3:4] - r[:, 1:2]) * (np.arange(parts + 1) / parts)
+    bands = np.empty((len(r), parts, 4))
+    bands[..., 0], bands[..., 2] = r[:, :1], r[:, 2:3]
+    bands[..., 1], bands[..., 3] = edges[:, :-1], edges[:, 1:]
+    return bands
 
-    ``bins``: (h, w) uint8 from `bin_image` with ``config``. Stores an int32
-    table (n_bins, (h+1)*(w+1)).
+
+@dataclass(frozen=True)
+class BinnedImage:
+    """One camera image as H-S bin indices: ``bins`` (h, w) uint8 from `bin_image`.
+
+    For a few rectangles (a target's reference, its estimate) `part_counts`
+    counts their cells directly; for many (every particle) build an
+    `IntegralHistogram` over the window they span with `integral`.
     """
 
-    def __init__(self, bins: np.ndarray, config: HistogramConfig) -> None:
-        import cv2
-
-        h, w = bins.shape
-        self.shape = (h, w)
-        self.config = config
-        table = np.empty((config.n_bins, h + 1, w + 1), dtype=np.int32)
-        for k in range(config.n_bins):
-            cv2.integral((bins == k).view(np.uint8), table[k], sdepth=cv2.CV_32S)
-        self.table = table.reshape(config.n_bins, -1)
+    bins: np.ndarray
+    config: HistogramConfig
 
     @classmethod
     def from_hsv(
         cls, hsv: np.ndarray, config: HistogramConfig, mask: np.ndarray | None = None
-    ) -> IntegralHistogram:
-        """The integral histogram of an HSV image (H, W, 3) uint8 (see `bin_image`)."""
+    ) -> BinnedImage:
+        """Bin an HSV image (H, W, 3) uint8, optionally with a foreground mask (H, W)."""
         return cls(bin_image(hsv, config, mask), config)
 
-    def counts(self, rects: np.ndarray) -> np.ndarray:
-        """Pixel counts (R, n_bins) float64 of rectangles (R, 4) ``(x0, y0, x1, y1)``, full-res px."""
-        corners = rect_corners(rects, self.config.scale, self.shape)
-        return sum_rects(self.table, corners).astype(np.float64)
-
     def part_counts(self, rects: np.ndarray) -> np.ndarray:
-        """Counts (R, parts, n_bins) of each rectangle's ``parts`` horizontal bands, top first."""
-        r = np.asarray(rects, dtype=np.float64).reshape(-1, 4)
-        k = self.config.parts
-        if k == 1:
-            return self.counts(r)[:, None, :]
-        edges = r[:, 1:2] + (r[:, 3:4] - r[:, 1:2]) * (np.arange(k + 1) / k)  # (R, k+1)
-        bands = np.empty((len(r), k, 4))
-        bands[..., 0], bands[..., 2] = r[:, :1], r[:, 2:3]
-        bands[..., 1], bands[..., 3] = edges[:, :-1], edges[:, 1:]
-        return self.counts(bands.reshape(-1, 4)).reshape(len(r), k, -1)
+        """Counts (R, parts, n_bins) float64 of each rectangle's bands (`band_rects`), directly."""
+        bands = band_rects(rects, self.config.parts)
+        ranges = cell_ranges(bands.reshape(-1, 4), self.config.scale, self.bins.shape)
+        n_bins = self.config.n_bins
+        out = np.zeros((len(ranges), n_bins))
+        for i, (r0, c0, r1, c1) in enumerate(ranges.tolist()):
+            out[i] = np.bincount(self.bins[r0:r1, c0:c1].ravel(), minlength=256)[:n_bins]
+        return out.reshape(*bands.shape[:2], n_bins)
 
     def histograms(self, rects: np.ndarray) -> np.ndarray:
         """Appearance vectors (R, parts * n_bins) of rectangles (R, 4), summing to 1.
@@ -243,6 +266,71 @@ class IntegralHistogram:
         """
         c = self.part_counts(rects)
         return (normalise(c) / c.shape[1]).reshape(len(c), -1)
+
+    def integral(
+        self, rects: np.ndarray | None = None, bins: np.ndarray | None = None
+    ) -> IntegralHistogram:
+        """An `IntegralHistogram` of ``bins`` (default: all) over the smallest window holding
+        every rectangle (R, 4), or over the whole image when ``rects`` is None."""
+        h, w = self.bins.shape
+        if rects is None:
+            return IntegralHistogram(self, (0, 0, h, w), bins)
+        ranges = cell_ranges(np.reshape(rects, (-1, 4)), self.config.scale, (h, w))
+        if len(ranges) == 0:
+            return IntegralHistogram(self, (0, 0, 0, 0), bins)
+        return IntegralHistogram(self, tuple(range_windows(ranges[None])[0].tolist()), bins)
+
+
+class IntegralHistogram:
+    """Integral histogram of a window of a `BinnedImage`: any rectangle's counts in O(bins).
+
+    ``window``: ``(r0, c0, r1, c1)``, half-open cell ranges; cells outside it
+    are not counted, so build it over the rectangles to be queried
+    (`BinnedImage.integral`). ``bins``: (K,) the bin indices it counts
+    (default: all ``n_bins``); the Bhattacharyya coefficient needs only the
+    bins where the reference is non-zero, often a fifth of them. The table
+    ``((r1 - r0 + 1) * (c1 - c0 + 1), K + 1)`` int32 has one row per cell
+    corner (a rectangle's four corners are four contiguous rows) and, in its
+    last column, the count of every counted cell (the normaliser).
+    """
+
+    def __init__(
+        self,
+        image: BinnedImage,
+        window: tuple[int, int, int, int],
+        bins: np.ndarray | None = None,
+    ) -> None:
+        import cv2
+
+        r0, c0, r1, c1 = window
+        n_bins = image.config.n_bins
+        self.image = image
+        self.window = window
+        self.bins = np.arange(n_bins) if bins is None else np.asarray(bins, dtype=np.intp)
+        k = len(self.bins)
+        lut = np.zeros((256, k + 1), dtype=np.uint8)  # bin value -> channel indicators
+        lut[self.bins, np.arange(k)] = 1
+        lut[:n_bins, k] = 1  # every counted cell (EXCLUDED is not)
+        sub = image.bins[r0:r1, c0:c1]
+        if sub.size == 0:
+            self.table = np.zeros(((r1 - r0 + 1) * (c1 - c0 + 1), k + 1), dtype=np.int32)
+        else:
+            self.table = cv2.integral(lut[sub], sdepth=cv2.CV_32S).reshape(-1, k + 1)
+
+    def sums(self, rects: np.ndarray) -> np.ndarray:
+        """Counts (R, K + 1) float64 of the bins, then of all counted cells, in rectangles (R, 4)."""
+        ranges = cell_ranges(
+            np.reshape(rects, (-1, 4)), self.image.config.scale, self.image.bins.shape
+        )
+        return self.range_sums(ranges)
+
+    def range_sums(self, ranges: np.ndarray) -> np.ndarray:
+        """`sums` of cell ranges (R, 4) from `cell_ranges`."""
+        return sum_rects(self.table, rect_corners(ranges, self.window)).astype(np.float64)
+
+    def counts(self, rects: np.ndarray) -> np.ndarray:
+        """Counts (R, K) of the bins in rectangles (R, 4) ``(x0, y0, x1, y1)``, full-res px."""
+        return self.sums(rects)[:, :-1]
 
 
 def normalise(counts: np.ndarray) -> np.ndarray:

@@ -5,7 +5,9 @@ For every particle (a box-centre hypothesis with a velocity) and camera:
 - **colour** (Eq. 5): the Bhattacharyya distance ``B`` between the H-S
   histogram of the hypothesis's image region (the axis-aligned bounds of its
   projected box, queried from an `IntegralHistogram`) and the target's
-  reference histogram in that camera;
+  reference histogram in that camera (`BinnedImage.integral` builds one
+  integral histogram per target and camera over the window its particles
+  span, so the cost follows the targets' image area, not the image size);
 - **optical flow** (Eq. 7): the distance ``F`` between the hypothesis's
   projected motion (its centre's projection now minus one frame earlier,
   ``position - velocity * dt``) and the mean observed motion in its region
@@ -49,7 +51,16 @@ from numpy.typing import ArrayLike
 from mhbench.camera import Camera
 from mhbench.errors import MhbenchError, UserInputError
 
-from .appearance import IntegralHistogram, rect_corners, subsample, sum_rects
+from .appearance import (
+    BinnedImage,
+    IntegralHistogram,
+    band_rects,
+    cell_ranges,
+    range_windows,
+    rect_corners,
+    subsample,
+    sum_rects,
+)
 from .occlusion import OcclusionResult, bounding_rects, box_vertices, project_vertices
 from .preprocess import MotionField
 
@@ -136,21 +147,22 @@ class MotionIntegral:
         table = cv2.integral(layers, sdepth=cv2.CV_64F)  # (h+1, w+1, 3)
         self.shape = (h, w)
         self.scale = motion.scale
-        self.table = np.ascontiguousarray(np.moveaxis(table, -1, 0).reshape(3, -1))
+        self.table = table.reshape(-1, 3)
 
     def mean(self, rects: np.ndarray) -> np.ndarray:
         """Mean motion (R, 2) px/frame in rectangles (R, 4) ``(x0, y0, x1, y1)``; 0 where empty."""
-        sums = sum_rects(self.table, rect_corners(rects, self.scale, self.shape))
+        ranges = cell_ranges(rects, self.scale, self.shape)
+        sums = sum_rects(self.table, rect_corners(ranges, (0, 0, *self.shape)))
         count = sums[:, 2:3]
         return np.where(count > 0.5, sums[:, :2] / np.maximum(count, 1.0), 0.0)
 
 
 @dataclass(frozen=True)
 class CameraCues:
-    """One camera's query structures for one frame: its `IntegralHistogram` and,
-    when a motion field exists, its `MotionIntegral`."""
+    """One camera's query structures for one frame: its `BinnedImage` and, when a
+    motion field exists, its `MotionIntegral`."""
 
-    histogram: IntegralHistogram
+    image: BinnedImage
     motion: MotionIntegral | None = None
 
 
@@ -181,28 +193,43 @@ def hypothesis_motion(cameras: Sequence[Camera], states: np.ndarray, dt: float) 
 
 
 def colour_distances(
-    cues: Sequence[CameraCues], rects: np.ndarray, reference: np.ndarray
+    cues: Sequence[CameraCues],
+    rects: np.ndarray,
+    reference: np.ndarray,
+    active: np.ndarray | None = None,
 ) -> np.ndarray:
     """Eq. 5 per hypothesis and camera: Bhattacharyya distances (T, n, C) in [0, 1].
 
     ``rects``: (C, T, n, 4) from `hypothesis_rects`; ``reference``: (T, C, L)
-    reference vectors (`IntegralHistogram.histograms`). With several parts
-    the coefficient is the mean of the parts' coefficients. An empty region
-    (outside the image, or no counted pixel) has distance 1.
+    reference vectors (`BinnedImage.histograms`). With several parts the
+    coefficient is the mean of the parts' coefficients. An empty region
+    (outside the image, or no counted pixel) has distance 1. ``active``:
+    optional (T, C) bool; other views are not computed (NaN).
+
+    Per target and camera one `IntegralHistogram` is built, over the window
+    its particles span and over only the bins where its reference is
+    non-zero (the others add nothing to ``Σ sqrt(q* p)``).
     """
     C, T, n = rects.shape[:3]
-    out = np.empty((T, n, C))
+    out = np.full((T, n, C), np.nan)
     for m, cue in enumerate(cues):
-        counts = cue.histogram.part_counts(rects[m].reshape(-1, 4))  # (T*n, k, B)
-        k, B = counts.shape[1:]
-        counts = counts.reshape(T, n, k, B)
-        total = counts.sum(axis=-1)
-        # Σ sqrt(q*_k p_k) with p_k = counts / total, without normalising every histogram;
-        # the reference's parts carry weight 1/k each, so sqrt(k q*) is the part's own.
-        q = np.sqrt(reference[:, m].reshape(T, k, B) * k)
-        coef = np.einsum("tnkb,tkb->tnk", np.sqrt(counts), q)
-        coef /= np.sqrt(np.where(total > 0.0, total, 1.0))
-        out[..., m] = np.sqrt(np.clip(1.0 - coef.mean(axis=-1), 0.0, 1.0))
+        image = cue.image
+        k = image.config.parts
+        bands = band_rects(rects[m].reshape(-1, 4), k).reshape(T, n * k, 4)
+        ranges = cell_ranges(bands, image.config.scale, image.bins.shape)  # (T, n k, 4)
+        windows = range_windows(ranges)
+        for t in range(T):
+            if active is not None and not active[t, m]:
+                continue
+            q = reference[t, m].reshape(k, -1) * k  # each part's own normalised histogram
+            support = np.flatnonzero(q.max(axis=0) > 0.0)
+            ih = IntegralHistogram(image, tuple(windows[t].tolist()), support)
+            sums = ih.range_sums(ranges[t]).reshape(n, k, -1)
+            total = sums[..., -1]
+            # Σ sqrt(q*_k p_k) with p_k = counts / total, without normalising each histogram
+            coef = np.einsum("nkb,kb->nk", np.sqrt(sums[..., :-1]), np.sqrt(q[:, support]))
+            coef /= np.sqrt(np.where(total > 0.0, total, 1.0))
+            out[t, :, m] = np.sqrt(np.clip(1.0 - coef.mean(axis=-1), 0.0, 1.0))
     return out
 
 
@@ -347,8 +374,8 @@ def evaluate(
     use_flow = np.any(np.asarray(w_flow) > 0) and any(c.motion is not None for c in cues)
     colour_d = flow_d = log_c = log_f = None
     if use_colour:
-        colour_d = colour_distances(cues, rects, reference)
         weight = view_weight * reference_valid
+        colour_d = colour_distances(cues, rects, reference, weight > 0.0)
         log_c = log_likelihood(
             colour_d, weight, config.colour_lambda, config.form, config.min_distance
         )

@@ -1,0 +1,402 @@
+"""Speed and accuracy of the reference tracker's modules (issue #5) on a rendered sequence.
+
+Run: .venv/bin/python benchmarks/reference_modules.py [--dataset DIR] [--section NAME]
+
+Without ``--dataset`` the benchmark renders (once, into ``--work``) a
+12-frame clip of ``paper-five-targets`` at its own 640x480, 4 cameras, with
+every entry 7 s earlier so all five humans walk inside the room (about 3.5
+minutes of Cycles on a two-core machine). ``--dataset`` takes any dataset
+folder instead, e.g. a longer 320x240 render; ``--upscale`` then resizes its
+frames to 640x480 (and its calibration with them) for the timings.
+
+Sections (``--section all`` runs every one):
+
+``flow``        optical flow methods (OpenCV DIS presets, Farneback) at flow
+                scales 0.5 and 1: ms per camera image; endpoint error (EPE,
+                full-resolution px/frame) of (a) the frame shifted by a known
+                (3.3, -2.2) px, median over the inner 60% of the image, and
+                (b) the targets: mean flow over foreground pixels (frame vs
+                the empty-scene plate, max channel difference > 40) in each
+                visible ground-truth box against the motion of the target's
+                projected ground-truth centre, over views where the target is
+                at least 90% visible in both frames.
+``colour``      how well the colour likelihood localises a target: reference
+                histograms at frame f0 (views >= 70% visible), likelihood
+                (Eq. 5-6, Gaussian form) on a 1 x 1 m grid of 5 cm around
+                the truth at f0 + lag, distance of its peak from the truth;
+                for 1 and 2 parts, with and without a foreground mask.
+``speed``       one frame of the modules for 4 cameras and 5 targets:
+                pre-processing (HSV + default flow), cues (integral
+                histograms + motion integrals), occlusion test, likelihood
+                over budget x 4 cameras, particle-filter step; ms per frame.
+
+Every measurement prints how many cores other processes kept busy meanwhile
+(figures with more than ~0.3 are disturbed on this two-core machine). The
+only verdicts are "goal met: yes/no" lines; nothing here asserts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from generate import Others, goal, machine, table, trimmed
+
+SECTIONS = ("flow", "colour", "speed")
+SIZE = 640, 480
+GOAL_LIKELIHOOD_MS = 10.0
+"""Likelihood of all particles x 4 cameras per frame, at most (issue #5: 5-10 ms)."""
+GOAL_MODULES_MS = 1000.0 / 30.0
+"""All modules of one frame, at most: 30 frames/s (the issue's goal; 15 frames/s is required)."""
+
+
+@dataclass
+class Clip:
+    """A dataset's frames, cameras and ground truth, optionally upscaled to 640x480."""
+
+    cameras: list[Any]
+    frames: list[list[np.ndarray]]  # [frame][camera] BGR
+    plates: list[list[np.ndarray]]  # [frame][camera] empty-scene plate of that frame's lighting
+    trajectories: Any
+    visibility: Any
+    fps: float
+    factor: float
+
+
+def load_clip(root: Path, upscale: bool, max_frames: int) -> Clip:
+    import cv2
+
+    from mhbench.dataset import Dataset
+
+    ds = Dataset.open(root)
+    cams = list(ds.cameras)
+    factor = SIZE[0] / cams[0].width if upscale and cams[0].width != SIZE[0] else 1.0
+    light = ds.lighting().set_index(["frame", "camera"])["condition"]
+    n = min(ds.n_frames, max_frames)
+
+    def scaled(img: np.ndarray) -> np.ndarray:
+        if factor == 1.0:
+            return img
+        return cv2.resize(img, None, fx=factor, fy=factor, interpolation=cv2.INTER_LINEAR)
+
+    frames, plates = [], []
+    for f in range(n):
+        frames.append([scaled(ds.read_frame(c.name, f)) for c in cams])
+        plates.append([scaled(ds.background(c.name, str(light[(f, c.name)]))) for c in cams])
+    vis = ds.visibility()
+    if factor != 1.0:
+        vis = vis.copy()
+        for col in ("bbox_x0", "bbox_y0", "bbox_x1", "bbox_y1"):
+            vis[col] = (vis[col] + 0.5) * factor - 0.5
+    return Clip(
+        cameras=[c.scaled(factor) for c in cams] if factor != 1.0 else cams,
+        frames=frames,
+        plates=plates,
+        trajectories=ds.trajectories(),
+        visibility=vis,
+        fps=ds.fps,
+        factor=factor,
+    )
+
+
+def foreground(image: np.ndarray, plate: np.ndarray) -> np.ndarray:
+    """(H, W) uint8 mask: max channel difference from the plate above 40, opened 3x3."""
+    import cv2
+
+    diff = cv2.absdiff(image, plate).max(axis=2)
+    return cv2.morphologyEx((diff > 40).astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+
+
+def ensure_dataset(work: Path) -> Path:
+    root = work / "paper-five-targets"
+    if (root / "manifest.json").is_file():
+        return root
+    from mhbench.generate import GenerateOptions, generate
+
+    print(f"rendering a 12-frame 640x480 clip of paper-five-targets into {work} ...", flush=True)
+    work.mkdir(parents=True, exist_ok=True)
+    generate(trimmed("paper-five-targets", 12, 7.0), work, GenerateOptions(overwrite=True))
+    return root
+
+
+# --------------------------------------------------------------------------- flow
+
+
+FLOW_VARIANTS = (
+    ("dis ultrafast", {"method": "dis", "dis_preset": "ultrafast"}),
+    ("dis fast", {"method": "dis", "dis_preset": "fast"}),
+    ("dis medium", {"method": "dis", "dis_preset": "medium"}),
+    ("farneback", {"method": "farneback"}),
+)
+
+
+def target_epe(clip: Clip, f: int, m: int, motion: Any) -> list[float]:
+    """EPE of the mean foreground flow in each well-visible target's box (see the docstring)."""
+    from mhbench.trackers.reference.likelihood import MotionIntegral
+
+    cam = clip.cameras[m]
+    vis = clip.visibility
+    now = vis[(vis.frame == f) & (vis.camera == cam.name) & (vis.visible_fraction >= 0.9)]
+    before = vis[(vis.frame == f - 1) & (vis.camera == cam.name) & (vis.visible_fraction >= 0.9)]
+    ids = sorted(set(now.target_id) & set(before.target_id))
+    if not ids:
+        return []
+    traj = clip.trajectories.set_index(["frame", "target_id"])
+    mi = MotionIntegral(motion, foreground(clip.frames[f][m], clip.plates[f][m]))
+    rects = now.set_index("target_id").loc[ids][["bbox_x0", "bbox_y0", "bbox_x1", "bbox_y1"]]
+    observed = mi.mean(rects.to_numpy())
+    p1 = cam.project(traj.loc[[(f, i) for i in ids]][["x", "y", "z"]].to_numpy())
+    p0 = cam.project(traj.loc[[(f - 1, i) for i in ids]][["x", "y", "z"]].to_numpy())
+    return np.linalg.norm(observed - (p1 - p0), axis=1).tolist()
+
+
+def shifted(image: np.ndarray, dx: float, dy: float) -> np.ndarray:
+    import cv2
+
+    M = np.array([[1.0, 0.0, dx], [0.0, 1.0, dy]])
+    h, w = image.shape[:2]
+    return cv2.warpAffine(image, M, (w, h), flags=cv2.INTER_CUBIC, borderMode=cv2.BORDER_REFLECT)
+
+
+def section_flow(clip: Clip) -> None:
+    from mhbench.trackers.reference.preprocess import FlowConfig, OpticalFlow
+
+    dx, dy = 3.3, -2.2
+    rows = []
+    for label, kw in FLOW_VARIANTS:
+        for scale in (0.5, 1.0):
+            flows = [OpticalFlow(FlowConfig(scale=scale, **kw)) for _ in clip.cameras]
+            times, epe = [], []
+            with Others() as o:
+                for f, images in enumerate(clip.frames):
+                    for m, img in enumerate(images):
+                        t = time.perf_counter()
+                        motion = flows[m](img)
+                        if motion is not None:
+                            times.append(time.perf_counter() - t)
+                            epe += target_epe(clip, f, m, motion)
+            shift_epe = []
+            for img in clip.frames[len(clip.frames) // 2]:
+                probe = OpticalFlow(FlowConfig(scale=scale, **kw))
+                probe(img)
+                field = probe(shifted(img, dx, dy)).flow
+                h, w = field.shape[:2]
+                inner = field[h // 5 : -h // 5, w // 5 : -w // 5].reshape(-1, 2)
+                shift_epe.append(float(np.median(np.linalg.norm(inner - (dx, dy), axis=1))))
+            rows.append(
+                (
+                    f"{label}, {scale:g}",
+                    f"{1e3 * statistics.median(times):.1f}",
+                    f"{statistics.median(epe):.2f}",
+                    f"{statistics.mean(epe):.2f}",
+                    f"{statistics.median(shift_epe):.2f}",
+                    str(len(epe)),
+                    f"{o.cores:.2f}",
+                )
+            )
+    w, h = clip.cameras[0].width, clip.cameras[0].height
+    print(f"\n[flow] {len(clip.frames) - 1} frame pairs x {len(clip.cameras)} cameras, {w}x{h}")
+    table(
+        rows,
+        ("method, scale", "ms/image", "EPE tgt med", "EPE tgt mean", "EPE shift", "views", "busy"),
+    )
+
+
+# --------------------------------------------------------------------------- colour
+
+COLOUR_MODES = ("no mask", "mask, background bin", "mask, excluded")
+
+
+def peak_errors(
+    clip: Clip, cfg: Any, use_mask: bool, starts: list[int], lags: list[int]
+) -> list[float]:
+    """Distances (m) between the colour likelihood's peak on a 5 cm grid and the truth."""
+    from mhbench.trackers.reference import likelihood as lk
+    from mhbench.trackers.reference.appearance import BinnedImage
+    from mhbench.trackers.reference.occlusion import occlusion_test
+    from mhbench.trackers.reference.preprocess import to_hsv
+
+    def cues(f: int) -> list[Any]:
+        out = []
+        for img, plate in zip(clip.frames[f], clip.plates[f], strict=True):
+            mask = foreground(img, plate) if use_mask else None
+            out.append(lk.CameraCues(BinnedImage.from_hsv(to_hsv(img), cfg, mask)))
+        return out
+
+    traj = clip.trajectories
+    offsets = np.linspace(-0.5, 0.5, 21)
+    gx, gy = (a.ravel() for a in np.meshgrid(offsets, offsets))
+    errors = []
+    for f0 in starts:
+        g0 = traj[traj.frame == f0].sort_values("target_id")
+        sizes = g0[["width", "depth", "height"]].to_numpy()
+        occ0 = occlusion_test(clip.cameras, g0[["x", "y", "z"]].to_numpy(), sizes)
+        ref = np.stack(
+            [c.image.histograms(occ0.rects[:, m]) for m, c in enumerate(cues(f0))], axis=1
+        )
+        valid = occ0.visible_fraction >= 0.7
+        for lag in lags:
+            truth = traj[traj.frame == f0 + lag].set_index("target_id").loc[g0.target_id]
+            truth = truth[["x", "y", "z"]].to_numpy()
+            weight = occlusion_test(clip.cameras, truth, sizes).weight * valid
+            now = cues(f0 + lag)
+            for t in range(len(truth)):
+                pts = np.stack(
+                    [truth[t, 0] + gx, truth[t, 1] + gy, np.full(gx.size, truth[t, 2])], 1
+                )
+                rects = lk.hypothesis_rects(clip.cameras, pts[None], sizes[t])
+                d = lk.colour_distances(now, rects, ref[t : t + 1])
+                ll = lk.log_likelihood(d, weight[t : t + 1], 0.02)[0]
+                errors.append(float(np.linalg.norm(pts[np.argmax(ll), :2] - truth[t, :2])))
+    return errors
+
+
+def section_colour(clip: Clip) -> None:
+    from mhbench.trackers.reference.appearance import HistogramConfig
+
+    n = len(clip.frames)
+    lags = [lag for lag in (3, 10, 20) if lag < n]
+    starts = list(range(0, n - max(lags), max(1, (n - max(lags)) // 4)))[:4]
+    variants = [(p, mode, 0.25) for p in (1, 2) for mode in COLOUR_MODES]
+    variants.append((2, COLOUR_MODES[1], 0.5))
+    rows = []
+    for parts, mode, scale in variants:
+        cfg = HistogramConfig(parts=parts, background_bin=mode != COLOUR_MODES[2], scale=scale)
+        errors = peak_errors(clip, cfg, mode != COLOUR_MODES[0], starts, lags)
+        rows.append(
+            (
+                f"{parts} part{'s' if parts > 1 else ''}, {mode}, scale {scale:g}",
+                f"{np.median(errors):.3f}",
+                f"{np.mean(errors):.3f}",
+                f"{np.quantile(errors, 0.9):.3f}",
+                str(len(errors)),
+            )
+        )
+    print(f"\n[colour] peak of the colour likelihood vs the truth, f0 in {starts}, lags {lags}")
+    table(rows, ("histogram", "median m", "mean m", "p90 m", "cases"))
+
+
+# --------------------------------------------------------------------------- speed
+
+
+def section_speed(clip: Clip, budgets: list[int]) -> None:
+    from mhbench.trackers.reference import likelihood as lk
+    from mhbench.trackers.reference.appearance import BinnedImage, HistogramConfig
+    from mhbench.trackers.reference.occlusion import occlusion_test
+    from mhbench.trackers.reference.particle_filter import ParticleBank
+    from mhbench.trackers.reference.preprocess import Preprocessor
+
+    traj = clip.trajectories
+    cams = clip.cameras
+    cfg = HistogramConfig()
+    dt = 1.0 / clip.fps
+    w, h = cams[0].width, cams[0].height
+    print(f"\n[speed] {len(cams)} cameras {w}x{h}, 5 targets, {len(clip.frames)} frames")
+    rows = []
+    for budget in budgets:
+        rng = np.random.default_rng(0)
+        g = traj[traj.frame == 0].sort_values("target_id")
+        sizes = g[["width", "depth", "height"]].to_numpy()
+        bank = ParticleBank(budget)
+        for row in g.itertuples():
+            bank.add(int(row.target_id), (row.x, row.y, row.z), rng)
+        pre = Preprocessor(len(cams))
+        ref = valid = None
+        parts: dict[str, list[float]] = {k: [] for k in ("pre", "cues", "occ", "lik", "pf")}
+        with Others() as o:
+            for f, images in enumerate(clip.frames):
+                t0 = time.perf_counter()
+                views = pre(images)
+                t1 = time.perf_counter()
+                cues = [
+                    lk.CameraCues(
+                        BinnedImage.from_hsv(v.hsv, cfg),
+                        lk.MotionIntegral(v.motion) if v.motion is not None else None,
+                    )
+                    for v in views
+                ]
+                t2 = time.perf_counter()
+                bank.predict(dt, rng)
+                occ = occlusion_test(cams, bank.estimate()[:, :3], sizes)
+                t3 = time.perf_counter()
+                if ref is None:
+                    ref = np.stack(
+                        [c.image.histograms(occ.rects[:, m]) for m, c in enumerate(cues)], 1
+                    )
+                    valid = occ.visible_fraction >= 0.7
+                t4 = time.perf_counter()
+                res = lk.evaluate(cams, cues, bank.states, sizes, ref, valid, occ.weight, dt)
+                t5 = time.perf_counter()
+                bank.update(res.log_global)
+                bank.estimate()
+                bank.resample(rng)
+                t6 = time.perf_counter()
+                if f == 0:
+                    continue  # no flow yet, and first-call warm-up
+                for key, s in zip(
+                    parts, (t1 - t0, t2 - t1, t3 - t2, t5 - t4, t6 - t5), strict=True
+                ):
+                    parts[key].append(1e3 * s)
+        med = {k: statistics.median(v) for k, v in parts.items()}
+        total = sum(med.values())
+        rows.append(
+            (
+                str(budget),
+                *(f"{med[k]:.2f}" for k in parts),
+                f"{total:.1f}",
+                f"{1e3 / total:.0f}",
+                f"{o.cores:.2f}",
+            )
+        )
+        lik_ms, total_ms = med["lik"], total
+    table(rows, ("particles", "pre", "cues", "occlusion", "likelihood", "filter", "total ms",
+                 "fps", "busy"))  # fmt: skip
+    goal(
+        f"likelihood <= {GOAL_LIKELIHOOD_MS:g} ms at {budgets[-1]} particles",
+        lik_ms <= GOAL_LIKELIHOOD_MS,
+    )
+    goal(
+        f"these modules <= {GOAL_MODULES_MS:.1f} ms a frame (30 frames/s)",
+        total_ms <= GOAL_MODULES_MS,
+    )
+
+
+# --------------------------------------------------------------------------- main
+
+
+def main() -> None:
+    import cv2
+
+    p = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
+    p.add_argument("--dataset", type=Path, help="dataset folder (default: render a clip)")
+    p.add_argument("--work", type=Path, default=Path("/tmp/mhbench-bench-reference"))
+    p.add_argument("--upscale", action="store_true", help="resize frames to 640x480")
+    p.add_argument("--section", choices=(*SECTIONS, "all"), default="all")
+    p.add_argument("--frames", type=int, default=12, help="frames to use from the dataset")
+    p.add_argument("--budgets", type=int, nargs="+", default=[500, 1000])
+    args = p.parse_args()
+    info = machine()
+    print("  ".join(f"{k}: {v}" for k, v in info.items()))
+    print(f"opencv {cv2.__version__}, {cv2.getNumThreads()} threads")
+    root = args.dataset or ensure_dataset(args.work)
+    clip = load_clip(root, args.upscale, args.frames)
+    print(f"dataset {root} ({len(clip.frames)} frames; scale x{clip.factor:g})")
+    sections = SECTIONS if args.section == "all" else (args.section,)
+    if "flow" in sections:
+        section_flow(clip)
+    if "colour" in sections:
+        section_colour(clip)
+    if "speed" in sections:
+        section_speed(clip, args.budgets)
+
+
+if __name__ == "__main__":
+    main()
