@@ -20,6 +20,10 @@ Sections (``--section all`` runs every one):
                 visible ground-truth box against the motion of the target's
                 projected ground-truth centre, over views where the target is
                 at least 90% visible in both frames.
+``occlusion``   the occlusion test of the ground-truth boxes for each region
+                (hull, obb, aabb) against the rendered visible fraction
+                (``visibility.csv``, which also counts furniture and walls,
+                unknown to the test): mean absolute error; ms per frame.
 ``colour``      how well the colour likelihood localises a target: reference
                 histograms at frame f0 (views >= 70% visible), likelihood
                 (Eq. 5-6, Gaussian form) on a 1 x 1 m grid of 5 cm around
@@ -31,7 +35,9 @@ Sections (``--section all`` runs every one):
                 over budget x 4 cameras, particle-filter step; ms per frame.
 
 Every measurement prints how many cores other processes kept busy meanwhile
-(figures with more than ~0.3 are disturbed on this two-core machine). The
+(figures with more than ~0.3 are disturbed on this two-core machine);
+``--wait-quiet S`` waits up to S seconds for a quiet machine before each
+section. The
 only verdicts are "goal met: yes/no" lines; nothing here asserts.
 """
 
@@ -48,9 +54,9 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from generate import Others, goal, machine, table, trimmed
+from generate import Others, goal, machine, table, trimmed, wait_quiet
 
-SECTIONS = ("flow", "colour", "speed")
+SECTIONS = ("flow", "occlusion", "colour", "speed")
 SIZE = 640, 480
 GOAL_LIKELIHOOD_MS = 10.0
 """Likelihood of all particles x 4 cameras per frame, at most (issue #5: 5-10 ms)."""
@@ -208,6 +214,50 @@ def section_flow(clip: Clip) -> None:
         rows,
         ("method, scale", "ms/image", "EPE tgt med", "EPE tgt mean", "EPE shift", "views", "busy"),
     )
+
+
+# --------------------------------------------------------------------------- occlusion
+
+
+def section_occlusion(clip: Clip) -> None:
+    from mhbench.trackers.reference.occlusion import REGIONS, OcclusionConfig, occlusion_test
+
+    traj, vis = clip.trajectories, clip.visibility.set_index(["frame", "camera", "target_id"])
+    names = [c.name for c in clip.cameras]
+    rows = []
+    for region in REGIONS:
+        cfg = OcclusionConfig(region=region)
+        errors, times = [], []
+        with Others() as o:
+            for f in range(len(clip.frames)):
+                g = traj[traj.frame == f].sort_values("target_id")
+                if g.empty:
+                    continue
+                centres, sizes = g[["x", "y", "z"]].to_numpy(), g[["width", "depth", "height"]]
+                yaw = g["yaw"].to_numpy()
+                t = time.perf_counter()
+                res = occlusion_test(clip.cameras, centres, sizes.to_numpy(), yaw, cfg)
+                times.append(time.perf_counter() - t)
+                for i, tid in enumerate(g.target_id):
+                    for m, cam in enumerate(names):
+                        truth = vis.loc[(f, cam, tid)]
+                        if truth.full_px > 0:  # in view: compare with the rendered pixels
+                            errors.append(abs(res.visible_fraction[i, m] - truth.visible_fraction))
+        rows.append(
+            (
+                region,
+                f"{np.mean(errors):.3f}",
+                f"{np.quantile(errors, 0.9):.3f}",
+                str(len(errors)),
+                f"{1e3 * statistics.median(times):.2f}",
+                f"{o.cores:.2f}",
+            )
+        )
+    print(
+        "\n[occlusion] visible fraction of the ground-truth boxes (with their yaw) against the "
+        "rendered pixels' (which also count furniture and walls as occluders)"
+    )
+    table(rows, ("region", "MAE", "p90 |e|", "views", "ms/frame", "busy"))
 
 
 # --------------------------------------------------------------------------- colour
@@ -382,6 +432,13 @@ def main() -> None:
     p.add_argument("--section", choices=(*SECTIONS, "all"), default="all")
     p.add_argument("--frames", type=int, default=12, help="frames to use from the dataset")
     p.add_argument("--budgets", type=int, nargs="+", default=[500, 1000])
+    p.add_argument(
+        "--wait-quiet",
+        type=float,
+        default=0.0,
+        metavar="S",
+        help="before each section wait up to S seconds for other processes to go quiet",
+    )
     args = p.parse_args()
     info = machine()
     print("  ".join(f"{k}: {v}" for k, v in info.items()))
@@ -390,12 +447,15 @@ def main() -> None:
     clip = load_clip(root, args.upscale, args.frames)
     print(f"dataset {root} ({len(clip.frames)} frames; scale x{clip.factor:g})")
     sections = SECTIONS if args.section == "all" else (args.section,)
-    if "flow" in sections:
-        section_flow(clip)
-    if "colour" in sections:
-        section_colour(clip)
-    if "speed" in sections:
-        section_speed(clip, args.budgets)
+    run = {
+        "flow": lambda: section_flow(clip),
+        "occlusion": lambda: section_occlusion(clip),
+        "colour": lambda: section_colour(clip),
+        "speed": lambda: section_speed(clip, args.budgets),
+    }
+    for name in sections:
+        wait_quiet(args.wait_quiet)
+        run[name]()
 
 
 if __name__ == "__main__":

@@ -127,13 +127,17 @@ def test_regions_nest_for_a_tilted_view():
 
 def test_raster_convex_counts_cell_centres():
     square = np.array([[0.5, 0.5], [3.5, 0.5], [3.5, 2.5], [0.5, 2.5]])
-    r0, mask = raster_convex(square, (5, 6))
-    assert r0 == 1 and mask.shape == (2, 6)
-    assert mask.sum() == 6  # columns 1..3, rows 1..2
     tri = np.array([[0.0, 0.0], [4.0, 0.0], [0.0, 4.0]])  # x + y <= 4, boundary included
-    r0, mask = raster_convex(tri, (5, 5))
-    assert mask.sum() == 15
-    assert raster_convex(np.array([[0.2, 0.2], [0.8, 0.2], [0.5, 0.8]]), (3, 3)) is None
+    tiny = np.array([[0.2, 0.2], [0.8, 0.2], [0.5, 0.8]])  # holds no cell centre
+    cover = raster_convex([square, tri, tiny], (5, 6))
+    assert cover.shape == (3, 5, 6)
+    expected_square = np.zeros((5, 6), dtype=bool)
+    expected_square[1:3, 1:4] = True  # rows 1..2, columns 1..3
+    np.testing.assert_array_equal(cover[0], expected_square)
+    rows, cols = np.indices((5, 6))
+    np.testing.assert_array_equal(cover[1], rows + cols <= 4)
+    assert not cover[2].any()
+    assert raster_convex([], (5, 6)).shape == (0, 5, 6)
 
 
 def test_config_is_validated():

@@ -26,7 +26,6 @@ still covers about 12x35 of them).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -160,30 +159,31 @@ def _region_polygon(points: np.ndarray, region: Region) -> np.ndarray:
     return np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]], dtype=np.float32)
 
 
-def raster_convex(poly: np.ndarray, shape: tuple[int, int]) -> tuple[int, np.ndarray] | None:
-    """Cells of an (h, w) grid whose centre lies in a convex polygon (k, 2) (x, y), cell units.
+def raster_convex(polys: Sequence[np.ndarray], shape: tuple[int, int]) -> np.ndarray:
+    """Coverage (N, h, w) bool of an (h, w) grid by N convex polygons (k_i, 2) (x, y), cell units.
 
-    Cell ``(c, r)`` is centred on ``(c, r)``; centres on the boundary count as
-    inside. Returns ``(r0, mask)``: ``mask`` (n_rows, w) bool covers rows
-    ``r0 .. r0 + n_rows - 1``; None when no cell centre is inside.
+    Cell ``(c, r)`` is centred on ``(c, r)``; a cell is covered when its
+    centre lies in the polygon (centres on the boundary count as inside).
+    All polygons are scanned at once: each row's covered span is where its
+    centre line crosses the polygon's edges.
     """
     h, w = shape
-    y_lo, y_hi = float(poly[:, 1].min()), float(poly[:, 1].max())
-    r0, r1 = max(0, math.ceil(y_lo)), min(h - 1, math.floor(y_hi))
-    if r1 < r0:
-        return None
-    y = np.arange(r0, r1 + 1, dtype=np.float64)[:, None]
-    p, q = poly, np.roll(poly, -1, axis=0)
-    dy = q[:, 1] - p[:, 1]
+    if not polys:
+        return np.zeros((0, h, w), dtype=bool)
+    k = max(len(p) for p in polys)
+    # pad with the last vertex: the padding edges have no height and never cross a row
+    P = np.stack([np.concatenate([p, np.repeat(p[-1:], k - len(p), axis=0)]) for p in polys])
+    Q = np.roll(P, -1, axis=1)
+    y = np.arange(h, dtype=np.float64)[None, :, None]  # (1, h, 1)
+    py, dy = P[:, None, :, 1], (Q - P)[:, None, :, 1]  # (N, 1, k)
     with np.errstate(divide="ignore", invalid="ignore"):
-        t = (y - p[:, 1]) / dy  # (rows, edges)
-        x = p[:, 0] + t * (q[:, 0] - p[:, 0])
+        t = (y - py) / dy  # (N, h, k)
+        x = P[:, None, :, 0] + t * (Q - P)[:, None, :, 0]
     crosses = (dy != 0.0) & (t >= 0.0) & (t <= 1.0)
-    x_left = np.where(crosses, x, np.inf).min(axis=1, keepdims=True)
-    x_right = np.where(crosses, x, -np.inf).max(axis=1, keepdims=True)
+    x_left = np.where(crosses, x, np.inf).min(axis=2)[..., None]  # (N, h, 1)
+    x_right = np.where(crosses, x, -np.inf).max(axis=2)[..., None]
     cols = np.arange(w, dtype=np.float64)
-    mask = (cols >= x_left) & (cols <= x_right)
-    return (r0, mask) if mask.any() else None
+    return (cols >= x_left) & (cols <= x_right)
 
 
 def _in_frame_fraction(poly: np.ndarray, width: int, height: int) -> float:
@@ -226,21 +226,20 @@ def occlusion_test(
     s = config.scale
     for m, cam in enumerate(cameras):
         h, w = max(1, round(cam.height * s)), max(1, round(cam.width * s))
-        label = np.full((h, w), -1, dtype=np.int16)
-        full_px = np.zeros(n)
-        for i in order[m]:  # far to near: nearer targets paint over farther ones
-            if not np.all(np.isfinite(uv[m, i])):
-                continue  # reaches behind the camera: not seen
-            poly = _region_polygon(uv[m, i], config.region)
+        seen = [i for i in order[m] if np.all(np.isfinite(uv[m, i]))]  # far to near
+        polys = [_region_polygon(uv[m, i], config.region) for i in seen]
+        for i, poly in zip(seen, polys, strict=True):
             in_frame[i, m] = _in_frame_fraction(poly, cam.width, cam.height)
-            # full-resolution pixel u is label cell (u + 0.5) * s - 0.5
-            cells = raster_convex((poly.astype(np.float64) + 0.5) * s - 0.5, (h, w))
-            if cells is not None:
-                r0, mask = cells
-                full_px[i] = np.count_nonzero(mask)
-                label[r0 : r0 + len(mask)][mask] = i
-        counts = np.bincount(label.ravel() + 1, minlength=n + 1)[1:]
-        visible[:, m] = np.where(full_px > 0, counts / np.maximum(full_px, 1), 0.0)
+        # full-resolution pixel u is label cell (u + 0.5) * s - 0.5
+        cover = raster_convex([(p.astype(np.float64) + 0.5) * s - 0.5 for p in polys], (h, w))
+        label = np.full((h, w), -1, dtype=np.int16)
+        if seen:
+            # painter's algorithm: each cell shows the nearest (last painted) target covering it
+            last = len(seen) - 1 - np.argmax(cover[::-1], axis=0)
+            label = np.where(cover.any(axis=0), np.asarray(seen)[last], -1).astype(np.int16)
+            full_px = cover.sum(axis=(1, 2))
+            counts = np.bincount(label.ravel() + 1, minlength=n + 1)[1:][seen]
+            visible[seen, m] = np.where(full_px > 0, counts / np.maximum(full_px, 1), 0.0)
         labels.append(label)
     return OcclusionResult(
         visible_fraction=visible,
