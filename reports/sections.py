@@ -47,7 +47,9 @@ class LightChange:
     tracks_ended: tuple[int, ...] = ()
 
 
-def _items(run: Run, section: str, key: str) -> list[dict[str, Any]] | None:
+def _items(run: Run, section: str, key: str) -> list[tuple[dict[str, Any], str]] | None:
+    """The records of ``results.json`` ``section.key``, each with its field name for
+    messages (``occlusion.events[3]``); None when absent."""
     block = run.results.get(section)
     if block is None:
         return None
@@ -59,7 +61,7 @@ def _items(run: Run, section: str, key: str) -> list[dict[str, Any]] | None:
         return None
     if not isinstance(items, list) or not all(isinstance(i, dict) for i in items):
         raise UserInputError(f"{where}: field {section}.{key}: expected a list of objects")
-    return items
+    return [(item, f"{section}.{key}[{n}]") for n, item in enumerate(items)]
 
 
 def _int(item: dict, key: str, where: Path, field: str) -> int:
@@ -89,19 +91,16 @@ def recoveries(run: Run) -> list[Recovery] | None:
     if items is None:
         return None
     where = run.folder / RESULTS
-    out = []
-    for n, item in enumerate(items):
-        f = f"occlusion.events[{n}]"
-        out.append(
-            Recovery(
-                _int(item, "target_id", where, f),
-                _int(item, "start_frame", where, f),
-                _int(item, "end_frame", where, f),
-                _opt_int(item, "any_id_frame", where, f),
-                _opt_int(item, "same_id_frame", where, f),
-            )
+    return [
+        Recovery(
+            _int(item, "target_id", where, f),
+            _int(item, "start_frame", where, f),
+            _int(item, "end_frame", where, f),
+            _opt_int(item, "any_id_frame", where, f),
+            _opt_int(item, "same_id_frame", where, f),
         )
-    return out
+        for item, f in items
+    ]
 
 
 def light_changes(run: Run) -> list[LightChange] | None:
@@ -111,8 +110,7 @@ def light_changes(run: Run) -> list[LightChange] | None:
         return None
     where = run.folder / RESULTS
     out = []
-    for n, item in enumerate(items):
-        f = f"lighting.changes[{n}]"
+    for item, f in items:
         rec = item.get("recovery_s")
         if rec is not None and (isinstance(rec, bool) or not isinstance(rec, int | float)):
             raise UserInputError(f"{where}: field {f}.recovery_s: expected a number or null")

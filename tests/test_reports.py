@@ -192,6 +192,38 @@ def test_lighting_ratio_is_the_worst_condition_other_than_good(two_runs: Path) -
     assert row.values[[c.key for c in COLUMNS].index("lighting")] == 0.4
 
 
+def test_malformed_recovery_records_are_named(two_runs: Path) -> None:
+    from mhbench.reports.sections import light_changes, recoveries
+
+    run = load_run(two_runs / "clean")
+    events = run.results["occlusion"]["events"]
+    assert [r.target_id for r in recoveries(run) or []] == [e["target_id"] for e in events]
+    edit_json(
+        two_runs / "clean" / "results.json",
+        occlusion={"events": [{"target_id": 1, "start_frame": 0, "end_frame": "late"}]},
+        lighting={"changes": [{"start_frame": 2, "end_frame": 2, "recovery_s": "soon"}]},
+    )
+    run = load_run(two_runs / "clean")
+    with pytest.raises(
+        UserInputError, match=r"occlusion.events\[0\].end_frame: expected an integer"
+    ):
+        recoveries(run)
+    with pytest.raises(
+        UserInputError, match=r"lighting.changes\[0\].recovery_s: expected a number"
+    ):
+        light_changes(run)
+
+
+def test_comparison_marks_the_better_run(two_runs: Path, tmp_path: Path) -> None:
+    from mhbench.reports.compare_page import metric_pairs
+    from mhbench.reports.render import Entry
+
+    clean, noisy = (Entry(r, None, "tiny", r.folder.name) for r in load_runs([two_runs]))
+    pairs = {p.name: p for p in metric_pairs(clean, noisy)}
+    assert pairs["RMSE X (m)"].a == "0.000" and pairs["RMSE X (m)"].better == "a"
+    assert pairs["CLEAR MOT: tp"].a == str(clean.run.results["clear"]["tp"])
+
+
 def test_formatting() -> None:
     assert format_value(None) == "–" and format_value(float("nan")) == "–"
     assert format_value(0.12345, 2) == "0.12" and format_value(float("inf")) == "inf"
