@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
+from mhbench.metrics.matching import match_frames
 from mhbench.metrics.sequence import SequenceData
 
 __all__ = ["ALPHAS", "HotaResult", "combine_hota", "hota"]
@@ -76,51 +77,63 @@ def _empty(tp_fn_fp: tuple[float, float, float]) -> HotaResult:
 
 def hota(seq: SequenceData) -> HotaResult:
     """HOTA arrays of one sequence."""
-    if seq.num_tracker_dets == 0:
-        return _empty((0, seq.num_gt_dets, 0))
-    if seq.num_gt_dets == 0:
-        return _empty((0, 0, seq.num_tracker_dets))
+    n_gt, n_tr = seq.num_gt_dets, seq.num_tracker_dets
+    if n_tr == 0:
+        return _empty((0, n_gt, 0))
+    if n_gt == 0:
+        return _empty((0, 0, n_tr))
     ng, nk = seq.num_gt_ids, seq.num_tracker_ids
-    overlap = np.zeros((ng, nk))
-    gt_len = np.zeros((ng, 1))
-    tr_len = np.zeros((1, nk))
-    for g, k, sim in zip(seq.gt_ids, seq.tracker_ids, seq.similarity, strict=True):
-        denom = sim.sum(0)[None, :] + sim.sum(1)[:, None] - sim
-        soft = np.zeros_like(sim)
-        ok = denom > _EPS
-        soft[ok] = sim[ok] / denom[ok]
-        overlap[g[:, None], k[None, :]] += soft
-        gt_len[g] += 1
-        tr_len[0, k] += 1
-    alignment = overlap / (gt_len + tr_len - overlap)
+    p = seq.pairs
+    sim = p.similarity
+    # Soft overlap of every pair in its frame: sim / (column sum + row sum - sim).
+    row_sum = np.bincount(p.gt_row, sim, minlength=n_gt)
+    col_sum = np.bincount(p.tracker_row, sim, minlength=n_tr)
+    denom = col_sum[p.tracker_row] + row_sum[p.gt_row] - sim
+    del row_sum, col_sum
+    ok = denom > _EPS
+    soft = np.zeros_like(sim)
+    soft[ok] = sim[ok] / denom[ok]
+    del denom, ok
+    cell = p.gt_id[p.gt_row] * nk + p.tracker_id[p.tracker_row]
+    overlap = np.bincount(cell, soft, minlength=ng * nk)
+    del soft
+    gt_len = np.bincount(p.gt_id, minlength=ng).astype(np.float64)
+    tr_len = np.bincount(p.tracker_id, minlength=nk).astype(np.float64)
+    alignment = overlap / (np.repeat(gt_len, nk) + np.tile(tr_len, ng) - overlap)
+    # Per frame, the Hungarian matching on alignment * similarity; frames with a
+    # tie or a large cluster of people are solved as TrackEval does.
+    weight = alignment[cell] * sim
+    del cell
+    found = match_frames(p.gt_row, p.tracker_row, weight, p.gt_frame, n_tr)
+    del weight
+    chosen = found.pairs
+    m_sim = [sim[chosen]]
+    m_cell = [p.gt_id[p.gt_row[chosen]] * nk + p.tracker_id[p.tracker_row[chosen]]]
+    table = alignment.reshape(ng, nk)
+    for t in found.frames:
+        g, k, frame_sim = seq.gt_ids[t], seq.tracker_ids[t], seq.similarity[t]
+        rows, cols = linear_sum_assignment(-(table[g[:, None], k[None, :]] * frame_sim))
+        m_sim.append(frame_sim[rows, cols])
+        m_cell.append(g[rows] * nk + k[cols])
+    m_sim, m_cell = np.concatenate(m_sim), np.concatenate(m_cell)
+    # Alphas a match passes (sim >= alpha - eps): the first `level` ones.
     n = len(ALPHAS)
-    tp, fn, fp, loc = np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n)
-    pairs = np.zeros((n, ng, nk))
-    for g, k, sim in zip(seq.gt_ids, seq.tracker_ids, seq.similarity, strict=True):
-        if len(g) == 0:
-            fp += len(k)
-            continue
-        if len(k) == 0:
-            fn += len(g)
-            continue
-        rows, cols = linear_sum_assignment(-(alignment[g[:, None], k[None, :]] * sim))
-        matched_sim = sim[rows, cols]
-        for a, alpha in enumerate(ALPHAS):
-            keep = matched_sim >= alpha - _EPS
-            m = int(keep.sum())
-            tp[a] += m
-            fn[a] += len(g) - m
-            fp[a] += len(k) - m
-            if m:
-                loc[a] += matched_sim[keep].sum()
-                pairs[a][g[rows[keep]], k[cols[keep]]] += 1
-    ass_a, ass_re, ass_pr = np.zeros(n), np.zeros(n), np.zeros(n)
-    for a in range(n):
-        c = pairs[a]
-        weight = np.maximum(1, tp[a])
-        ass_a[a] = np.sum(c * (c / np.maximum(1, gt_len + tr_len - c))) / weight
-        ass_re[a] = np.sum(c * (c / np.maximum(1, gt_len))) / weight
-        ass_pr[a] = np.sum(c * (c / np.maximum(1, tr_len))) / weight
+    level = np.searchsorted(ALPHAS - _EPS, m_sim, side="right")
+    passing = np.cumsum(np.bincount(level, minlength=n + 1)[::-1])[::-1]  # level >= l
+    tp = passing[1:].astype(np.float64)
+    loc = np.cumsum(np.bincount(level, m_sim, minlength=n + 1)[::-1])[::-1][1:]
+    fn, fp = n_gt - tp, n_tr - tp
+    # Matches of every (ground truth, prediction) id pair at each alpha.
+    used = np.flatnonzero(np.bincount(m_cell, minlength=ng * nk))
+    slot = np.zeros(ng * nk, dtype=np.int64)
+    slot[used] = np.arange(len(used))
+    per_level = np.bincount(slot[m_cell] * (n + 1) + level, minlength=len(used) * (n + 1))
+    counts = np.cumsum(per_level.reshape(len(used), n + 1)[:, ::-1], axis=1)[:, ::-1][:, 1:]
+    g_len, k_len = gt_len[used // nk, None], tr_len[used % nk, None]
+    weight = np.maximum(1, tp)
+    ass_a = np.sum(counts * (counts / np.maximum(1, g_len + k_len - counts)), axis=0) / weight
+    ass_re = np.sum(counts * (counts / np.maximum(1, g_len)), axis=0) / weight
+    ass_pr = np.sum(counts * (counts / np.maximum(1, k_len)), axis=0) / weight
     loc_a = np.maximum(1e-10, loc) / np.maximum(1e-10, tp)
     return HotaResult(tp, fn, fp, ass_a, ass_re, ass_pr, loc_a)
 

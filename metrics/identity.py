@@ -53,46 +53,45 @@ class IdentityResult:
         return self.idtp / max(1.0, self.idtp + self.idfn)
 
 
-def _assignment(seq: SequenceData) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
-    """The optimal assignment: rows, cols, the FN and FP cost matrices, and the GT detections."""
+def _assignment(seq: SequenceData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The optimal assignment: (ground-truth id, predicted id) pairs, renumbered, of ids
+    assigned to each other, and the frames each such pair spends matched."""
     ng, nk = seq.num_gt_ids, seq.num_tracker_ids
-    together = np.zeros((ng, nk))
-    gt_len = np.zeros(ng)
-    tr_len = np.zeros(nk)
-    for g, k, sim in zip(seq.gt_ids, seq.tracker_ids, seq.similarity, strict=True):
-        rows, cols = np.nonzero(sim >= THRESHOLD)
-        np.add.at(together, (g[rows], k[cols]), 1)
-        gt_len[g] += 1
-        tr_len[k] += 1
+    p = seq.pairs
+    near = p.similarity >= THRESHOLD
+    cell = p.gt_id[p.gt_row[near]] * nk + p.tracker_id[p.tracker_row[near]]
+    together = np.bincount(cell, minlength=ng * nk).reshape(ng, nk).astype(np.float64)
+    gt_len = np.bincount(p.gt_id, minlength=ng).astype(np.float64)
+    tr_len = np.bincount(p.tracker_id, minlength=nk).astype(np.float64)
     # Rows: ground-truth ids, then one dummy per predicted id; columns: predicted
-    # ids, then one dummy per ground-truth id.
-    fn = np.zeros((ng + nk, nk + ng))
-    fp = np.zeros((ng + nk, nk + ng))
-    fn[:ng, :nk] = gt_len[:, None] - together
-    fn[:ng, nk:] = _FORBIDDEN
-    fn[np.arange(ng), nk + np.arange(ng)] = gt_len
-    fp[:ng, :nk] = tr_len[None, :] - together
-    fp[ng:, :nk] = _FORBIDDEN
-    fp[ng + np.arange(nk), np.arange(nk)] = tr_len
-    rows, cols = linear_sum_assignment(fn + fp)
-    return rows, cols, fn, fp, float(gt_len.sum())
+    # ids, then one dummy per ground-truth id. Cost: ID false negatives plus ID
+    # false positives (TrackEval's fn_mat + fp_mat, built at once).
+    cost = np.zeros((ng + nk, nk + ng))
+    cost[:ng, :nk] = (gt_len[:, None] - together) + (tr_len[None, :] - together)
+    cost[:ng, nk:] = _FORBIDDEN
+    cost[np.arange(ng), nk + np.arange(ng)] = gt_len
+    cost[ng:, :nk] = _FORBIDDEN
+    cost[ng + np.arange(nk), np.arange(nk)] = tr_len
+    rows, cols = linear_sum_assignment(cost)
+    real = (rows < ng) & (cols < nk)
+    rows, cols = rows[real], cols[real]
+    return rows, cols, together[rows, cols]
 
 
 def identity_and_mapping(seq: SequenceData) -> tuple[IdentityResult, dict[int, int]]:
     """Identity counts and the assignment behind them: ground-truth id -> predicted id
     (original ids; ground-truth ids left unassigned are absent). One Hungarian solve."""
-    if seq.num_tracker_dets == 0 or seq.num_gt_dets == 0:
-        return IdentityResult(0, seq.num_gt_dets, seq.num_tracker_dets), {}
-    rows, cols, fn, fp, n_gt = _assignment(seq)
-    idfn = int(fn[rows, cols].sum())
-    idfp = int(fp[rows, cols].sum())
-    ng, nk = seq.num_gt_ids, seq.num_tracker_ids
+    n_gt, n_tr = seq.num_gt_dets, seq.num_tracker_dets
+    if n_tr == 0 or n_gt == 0:
+        return IdentityResult(0, n_gt, n_tr), {}
+    rows, cols, together = _assignment(seq)
+    # Every id left to its dummy costs all its detections, an assigned pair
+    # all but the frames it spends matched: IDTP is the matched frames of the pairs.
+    idtp = int(together.sum())
     mapping = {
-        seq.gt_id_values[r]: seq.tracker_id_values[c]
-        for r, c in zip(rows, cols, strict=True)
-        if r < ng and c < nk
+        seq.gt_id_values[r]: seq.tracker_id_values[c] for r, c in zip(rows, cols, strict=True)
     }
-    return IdentityResult(int(n_gt) - idfn, idfn, idfp), mapping
+    return IdentityResult(idtp, n_gt - idtp, n_tr - idtp), mapping
 
 
 def identity(seq: SequenceData) -> IdentityResult:

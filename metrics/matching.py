@@ -1,0 +1,148 @@
+"""Maximum-weight one-to-one matching of every frame of a sequence at once.
+
+What a metric that runs the Hungarian method frame by frame (HOTA) needs,
+without a Python loop over frames. The pairs with positive weight join a
+ground-truth row and a predicted row of the same frame, so every frame's
+problem splits into connected components. Components whose smaller side
+has at most `DP_MAX_COLS` rows are solved together, batched by that size,
+by dynamic programming over the subsets of used columns; the programme
+keeps the two best totals, so it knows when the optimum is unique. A frame
+with a larger component, or one whose best total is within `TIE_MARGIN` of
+another matching's, is left to the caller's Hungarian solve of the whole
+frame: there every tie breaks as TrackEval's ``linear_sum_assignment``
+breaks it, and everywhere else the optimum is the only one, so both agree.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+__all__ = ["DP_MAX_COLS", "TIE_MARGIN", "FrameMatching", "match_frames"]
+
+DP_MAX_COLS = 6
+"""Largest smaller side of a component solved here (2**6 states per component)."""
+TIE_MARGIN = 1e-9
+"""A best total within this of the second best counts as a tie (weights are <= 1)."""
+
+
+@dataclass(frozen=True, eq=False)
+class FrameMatching:
+    """``pairs`` (m,) int: indices of the matched pairs, in frames solved here, sorted;
+    ``frames`` (f,) int: the frames left to a Hungarian solve of the whole frame."""
+
+    pairs: np.ndarray
+    frames: np.ndarray
+
+
+def _subset_dp(weight: np.ndarray, edge: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Maximum-weight matchings of a batch of problems, ``weight`` (b, r, s) > 0 or
+    -inf where rows and columns may not match, ``edge`` (b, r, s) the pair behind each
+    entry. Returns the matched pairs and, per problem (b,), whether the best total is
+    within `TIE_MARGIN` of another matching's."""
+    b, r, s = weight.shape
+    best = np.full((b, 1 << s), -np.inf)  # per set of used columns: best total ...
+    second = np.full((b, 1 << s), -np.inf)  # ... and the best of the other matchings
+    best[:, 0] = 0.0
+    choice = np.full((r, b, 1 << s), -1, dtype=np.int8)
+    for i in range(r):  # row i: left unmatched, or matched to a column not used yet
+        new, new_second = best.copy(), second.copy()
+        for j in range(s):
+            shape = (b, 1 << (s - 1 - j), 2, 1 << j)  # [:, :, 0]: sets without column j
+            to, to_second = new.reshape(shape)[:, :, 1], new_second.reshape(shape)[:, :, 1]
+            w = weight[:, i, j, None, None]
+            cand = best.reshape(shape)[:, :, 0] + w
+            cand_second = second.reshape(shape)[:, :, 0] + w
+            np.maximum(np.minimum(to, cand), np.maximum(to_second, cand_second), out=to_second)
+            better = cand > to
+            np.copyto(to, cand, where=better)
+            np.copyto(choice[i].reshape(shape)[:, :, 1], j, where=better)
+        best, second = new, new_second
+    ordered = np.sort(best, axis=1)
+    runner_up = np.maximum(ordered[:, -2], second.max(axis=1))
+    tie = ordered[:, -1] - runner_up <= TIE_MARGIN
+    used = np.argmax(best, axis=1)
+    batch = np.arange(b)
+    picked = [np.zeros(0, edge.dtype)]
+    for i in range(r - 1, -1, -1):
+        j = choice[i, batch, used].astype(np.int64)
+        took = np.flatnonzero(j >= 0)
+        picked.append(edge[took, i, j[took]])
+        used[took] &= ~(1 << j[took])
+    return np.concatenate(picked), tie
+
+
+def _components(
+    g: np.ndarray, t: np.ndarray, n: int, n_gt: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Connected components of the bipartite graph of edges (``g``, ``t``) over ``n``
+    nodes (ground-truth rows below ``n_gt``): each node's component (n,), the
+    ground-truth and predicted nodes per component, and each node's rank among the
+    nodes of its side in its component (n,)."""
+    graph = coo_matrix((np.ones(len(g), np.int8), (g, t)), shape=(n, n))
+    _, label = connected_components(graph, directed=False)
+    del graph
+    present = np.zeros(n, dtype=bool)
+    present[g] = True
+    present[t] = True
+    node = np.flatnonzero(present)
+    del present
+    key = label[node].astype(np.int64) * 2 + (node >= n_gt)  # (component, side)
+    count = np.bincount(key, minlength=2 * (int(label.max(initial=0)) + 1))
+    order = np.argsort(key, kind="stable")
+    key = key[order]
+    rank = np.zeros(n, dtype=np.int32)
+    rank[node[order]] = np.arange(len(node)) - np.searchsorted(key, key)
+    return label, count[0::2], count[1::2], rank
+
+
+def match_frames(
+    gt_row: np.ndarray,
+    tracker_row: np.ndarray,
+    weight: np.ndarray,
+    gt_frame: np.ndarray,
+    n_tracker_rows: int,
+) -> FrameMatching:
+    """Per frame, the matching of largest total ``weight`` over the pairs (``gt_row``,
+    ``tracker_row``, ``weight``, each (p,); pairs with weight <= 0 never match), where a
+    row matches at most once. ``gt_frame`` (n,) is the frame of every ground-truth row."""
+    n_gt = len(gt_frame)
+    live = np.flatnonzero(weight > 0).astype(np.int32)
+    g = gt_row[live].astype(np.int32)  # nodes: ground-truth rows, then predicted rows
+    t = (tracker_row[live] + n_gt).astype(np.int32)
+    label, size_g, size_t, rank = _components(g, t, n_gt + n_tracker_rows, n_gt)
+    comp = label[g]  # of every live pair
+    flip = (size_g < size_t)[comp]  # columns: the smaller side of a component
+    row_of = np.where(flip, rank[t], rank[g])
+    col_of = np.where(flip, rank[g], rank[t])
+    frame_of_comp = np.zeros(len(size_g), dtype=np.int64)
+    frame_of_comp[comp] = gt_frame[g]
+    del g, t, flip, rank, label
+    small, large = np.minimum(size_g, size_t), np.maximum(size_g, size_t)
+    left = [frame_of_comp[small > DP_MAX_COLS]]
+    chosen = [np.zeros(0, np.int64)]
+    slot = np.zeros(len(small), dtype=np.int64)
+    wide = int(large.max(initial=0)) + 1
+    shape_of = small * wide + large  # (s, r) of each component, as one key
+    by_shape = np.argsort(shape_of[comp], kind="stable")  # live pairs grouped by that key
+    bounds = np.searchsorted(shape_of[comp][by_shape], np.arange(wide * (DP_MAX_COLS + 1) + 1))
+    for key in np.unique(shape_of[(small >= 1) & (small <= DP_MAX_COLS)]):
+        s, r = divmod(int(key), wide)
+        comps = np.flatnonzero(shape_of == key)
+        in_group = by_shape[bounds[key] : bounds[key + 1]]
+        slot[comps] = np.arange(len(comps))
+        at = (slot[comp[in_group]], row_of[in_group], col_of[in_group])
+        w = np.full((len(comps), r, s), -np.inf)
+        w[at] = weight[live[in_group]]
+        e = np.zeros((len(comps), r, s), dtype=np.int32)
+        e[at] = live[in_group]
+        picked, tie = _subset_dp(w, e)
+        chosen.append(picked)
+        left.append(frame_of_comp[comps[tie]])
+    frames = np.unique(np.concatenate(left))
+    pairs = np.sort(np.concatenate(chosen)).astype(np.int64)
+    pairs = pairs[~np.isin(gt_frame[gt_row[pairs]], frames)]
+    return FrameMatching(pairs, frames)
