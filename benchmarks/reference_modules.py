@@ -29,6 +29,11 @@ Sections (``--section all`` runs every one):
                 (Eq. 5-6, Gaussian form) on a 1 x 1 m grid of 5 cm around
                 the truth at f0 + lag, distance of its peak from the truth;
                 for 1 and 2 parts, with and without a foreground mask.
+``filter``      the modules chained over ``--length`` frames, filters
+                started on the ground truth at 3 frames (no detection),
+                for likelihood variants (colour, flow, Eq. 9 sum, product
+                fusion, the printed Eq. 6, no occlusion weights), with and
+                without foreground masks: mean x-y error, metres.
 ``speed``       one frame of the modules for 4 cameras and 5 targets:
                 pre-processing (HSV + default flow), cues (integral
                 histograms + motion integrals), occlusion test, likelihood
@@ -56,7 +61,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from generate import Others, goal, machine, table, trimmed, wait_quiet
 
-SECTIONS = ("flow", "occlusion", "colour", "speed")
+SECTIONS = ("flow", "occlusion", "colour", "filter", "speed")
 SIZE = 640, 480
 GOAL_LIKELIHOOD_MS = 10.0
 """Likelihood of all particles x 4 cameras per frame, at most (issue #5: 5-10 ms)."""
@@ -314,7 +319,11 @@ def section_colour(clip: Clip) -> None:
 
     n = len(clip.frames)
     lags = [lag for lag in (3, 10, 20) if lag < n]
-    starts = list(range(0, n - max(lags), max(1, (n - max(lags)) // 4)))[:4]
+    # start where every target is present, at that frame and max(lags) later
+    count = clip.trajectories.groupby("frame").size().reindex(range(n), fill_value=0)
+    full = count.to_numpy() == count.max()
+    ok = [f for f in range(n - max(lags)) if full[f] and full[f + max(lags)]]
+    starts = ok[:: max(1, len(ok) // 4)][:4]
     variants = [(p, mode, 0.25) for p in (1, 2) for mode in COLOUR_MODES]
     variants.append((2, COLOUR_MODES[1], 0.5))
     rows = []
@@ -337,78 +346,142 @@ def section_colour(clip: Clip) -> None:
 # --------------------------------------------------------------------------- speed
 
 
-def section_speed(clip: Clip, budgets: list[int]) -> None:
+STAGES = ("pre", "cues", "occlusion", "likelihood", "filter", "appearance")
+
+
+@dataclass
+class FilterRun:
+    """What `run_filters` measured: median wall and process-CPU ms per frame of each stage
+    (CPU time is less disturbed by other processes on a shared machine), mean x-y error (m)."""
+
+    ms: dict[str, float]
+    cpu_ms: dict[str, float]
+    error_m: float
+    busy: float
+
+
+def run_filters(
+    clip: Clip,
+    start: int,
+    n_frames: int,
+    budget: int,
+    *,
+    use_mask: bool = False,
+    seed: int = 0,
+    **likelihood: Any,
+) -> FilterRun:
+    """The modules chained over frames ``start ..``, each filter started on the ground truth.
+
+    No detection: the targets present at ``start`` are tracked from their
+    true positions and velocities. Per frame: pre-processing, cues, predict
+    and occlusion test, likelihood (``likelihood``: `LikelihoodConfig`
+    fields, ``w_colour``, ``w_flow``), filter update/estimate/resample,
+    reference update from unoccluded views (rate 0.05).
+    """
     from mhbench.trackers.reference import likelihood as lk
-    from mhbench.trackers.reference.appearance import BinnedImage, HistogramConfig
+    from mhbench.trackers.reference.appearance import (
+        BinnedImage,
+        HistogramConfig,
+        update_references,
+    )
     from mhbench.trackers.reference.occlusion import occlusion_test
     from mhbench.trackers.reference.particle_filter import ParticleBank
     from mhbench.trackers.reference.preprocess import Preprocessor
 
-    traj = clip.trajectories
-    cams = clip.cameras
-    cfg = HistogramConfig()
-    dt = 1.0 / clip.fps
-    w, h = cams[0].width, cams[0].height
-    print(f"\n[speed] {len(cams)} cameras {w}x{h}, 5 targets, {len(clip.frames)} frames")
-    rows = []
-    for budget in budgets:
-        rng = np.random.default_rng(0)
-        g = traj[traj.frame == 0].sort_values("target_id")
-        sizes = g[["width", "depth", "height"]].to_numpy()
-        bank = ParticleBank(budget)
-        for row in g.itertuples():
-            bank.add(int(row.target_id), (row.x, row.y, row.z), rng)
-        pre = Preprocessor(len(cams))
-        ref = valid = None
-        parts: dict[str, list[float]] = {k: [] for k in ("pre", "cues", "occ", "lik", "pf")}
-        with Others() as o:
-            for f, images in enumerate(clip.frames):
-                t0 = time.perf_counter()
-                views = pre(images)
-                t1 = time.perf_counter()
-                cues = [
-                    lk.CameraCues(
-                        BinnedImage.from_hsv(v.hsv, cfg),
-                        lk.MotionIntegral(v.motion) if v.motion is not None else None,
-                    )
-                    for v in views
-                ]
-                t2 = time.perf_counter()
-                bank.predict(dt, rng)
-                occ = occlusion_test(cams, bank.estimate()[:, :3], sizes)
-                t3 = time.perf_counter()
-                if ref is None:
-                    ref = np.stack(
-                        [c.image.histograms(occ.rects[:, m]) for m, c in enumerate(cues)], 1
-                    )
-                    valid = occ.visible_fraction >= 0.7
-                t4 = time.perf_counter()
-                res = lk.evaluate(cams, cues, bank.states, sizes, ref, valid, occ.weight, dt)
-                t5 = time.perf_counter()
-                bank.update(res.log_global)
-                bank.estimate()
-                bank.resample(rng)
-                t6 = time.perf_counter()
-                if f == 0:
-                    continue  # no flow yet, and first-call warm-up
-                for key, s in zip(
-                    parts, (t1 - t0, t2 - t1, t3 - t2, t5 - t4, t6 - t5), strict=True
-                ):
-                    parts[key].append(1e3 * s)
-        med = {k: statistics.median(v) for k, v in parts.items()}
-        total = sum(med.values())
-        rows.append(
-            (
-                str(budget),
-                *(f"{med[k]:.2f}" for k in parts),
-                f"{total:.1f}",
-                f"{1e3 / total:.0f}",
-                f"{o.cores:.2f}",
+    weights = {k: likelihood.pop(k) for k in ("w_colour", "w_flow") if k in likelihood}
+    config = lk.LikelihoodConfig(**likelihood)
+    traj, cams = clip.trajectories, clip.cameras
+    cfg, dt, rng = HistogramConfig(), 1.0 / clip.fps, np.random.default_rng(seed)
+    g0 = traj[traj.frame == start].sort_values("target_id")
+    ids, sizes = g0.target_id.tolist(), g0[["width", "depth", "height"]].to_numpy()
+    bank = ParticleBank(budget)
+    for row in g0.itertuples():
+        bank.add(int(row.target_id), (row.x, row.y, row.z), rng, velocity=(row.vx, row.vy, 0.0))
+    pre = Preprocessor(len(cams))
+    ref = valid = None
+    times: dict[str, list[float]] = {k: [] for k in STAGES}
+    cpu: dict[str, list[float]] = {k: [] for k in STAGES}
+    errors = []
+    with Others() as o:
+        for f in range(start, start + n_frames):
+            images = clip.frames[f]
+            masks = [foreground(i, p) if use_mask else None for i, p in zip(images, clip.plates[f], strict=True)]  # fmt: skip
+            t, c = [time.perf_counter()], [time.process_time()]
+            views = pre(images)
+            t.append(time.perf_counter())
+            c.append(time.process_time())
+            cues = [
+                lk.CameraCues(
+                    BinnedImage.from_hsv(v.hsv, cfg, mask),
+                    None if v.motion is None else lk.MotionIntegral(v.motion, mask),
+                )
+                for v, mask in zip(views, masks, strict=True)
+            ]
+            t.append(time.perf_counter())
+            c.append(time.process_time())
+            bank.predict(dt, rng)
+            occ = occlusion_test(cams, bank.estimate()[:, :3], sizes)
+            t.append(time.perf_counter())
+            c.append(time.process_time())
+            if ref is None:
+                ref = np.stack([c.image.histograms(occ.rects[:, m]) for m, c in enumerate(cues)], 1)
+                valid = occ.visible_fraction >= 0.7
+            res = lk.evaluate(
+                cams, cues, bank.states, sizes, ref, valid, lk.view_weights(occ), dt, config,
+                **weights,
+            )  # fmt: skip
+            t.append(time.perf_counter())
+            c.append(time.process_time())
+            bank.update(res.log_global)
+            estimate = bank.estimate()
+            bank.resample(rng)
+            t.append(time.perf_counter())
+            c.append(time.process_time())
+            seen = occlusion_test(cams, estimate[:, :3], sizes)
+            observed = np.stack(
+                [c.image.histograms(seen.rects[:, m]) for m, c in enumerate(cues)], 1
             )
-        )
-        lik_ms, total_ms = med["lik"], total
-    table(rows, ("particles", "pre", "cues", "occlusion", "likelihood", "filter", "total ms",
-                 "fps", "busy"))  # fmt: skip
+            ref, valid = update_references(
+                ref, valid, observed, seen.visible_fraction, rate=0.05, min_visible=0.9
+            )
+            t.append(time.perf_counter())
+            c.append(time.process_time())
+            if f > start:  # the first frame has no flow and warms caches up
+                for key, a, b, ca, cb in zip(STAGES, t, t[1:], c, c[1:], strict=False):
+                    times[key].append(1e3 * (b - a))
+                    cpu[key].append(1e3 * (cb - ca))
+            truth = traj[traj.frame == f].set_index("target_id").loc[ids][["x", "y"]]
+            errors.append(np.linalg.norm(estimate[:, :2] - truth.to_numpy(), axis=1))
+    return FilterRun(
+        ms={k: statistics.median(v) for k, v in times.items()},
+        cpu_ms={k: statistics.median(v) for k, v in cpu.items()},
+        error_m=float(np.mean(errors)),
+        busy=o.cores,
+    )
+
+
+def section_speed(clip: Clip, budgets: list[int]) -> None:
+    w, h = clip.cameras[0].width, clip.cameras[0].height
+    n = len(clip.frames)
+    print(f"\n[speed] {len(clip.cameras)} cameras {w}x{h}, 5 targets, {n} frames (first not timed)")
+    rows = []
+    lik_ms = total_ms = 0.0
+    for budget in budgets:
+        run = run_filters(clip, 0, n, budget)
+        total_ms = sum(run.ms.values())
+        lik_ms = run.ms["likelihood"]
+        for clock, ms in (("wall", run.ms), ("cpu", run.cpu_ms)):
+            total = sum(ms.values())
+            rows.append(
+                (
+                    f"{budget} {clock}",
+                    *(f"{ms[k]:.2f}" for k in STAGES),
+                    f"{total:.1f}",
+                    f"{1e3 / total:.0f}",
+                    f"{run.busy:.2f}",
+                )
+            )
+    table(rows, ("particles", *STAGES, "total ms", "fps", "busy"))
     goal(
         f"likelihood <= {GOAL_LIKELIHOOD_MS:g} ms at {budgets[-1]} particles",
         lik_ms <= GOAL_LIKELIHOOD_MS,
@@ -417,6 +490,43 @@ def section_speed(clip: Clip, budgets: list[int]) -> None:
         f"these modules <= {GOAL_MODULES_MS:.1f} ms a frame (30 frames/s)",
         total_ms <= GOAL_MODULES_MS,
     )
+
+
+FILTER_VARIANTS = (
+    ("colour only", {"w_colour": 1.0, "w_flow": 0.0}),
+    ("flow only", {"w_colour": 0.0, "w_flow": 1.0}),
+    ("Eq. 9 sum, 0.5 / 0.5", {"fusion": "sum"}),
+    ("product, 0.5 / 0.5", {"fusion": "product"}),
+    ("product, 0.8 / 0.2", {"fusion": "product", "w_colour": 0.8, "w_flow": 0.2}),
+    ("colour only, paper_log", {"w_colour": 1.0, "w_flow": 0.0, "form": "paper_log"}),
+    ("colour only, no occlusion weights", {"w_colour": 1.0, "w_flow": 0.0, "occlusion_weighting": False}),
+)  # fmt: skip
+
+
+def section_filter(clip: Clip, budget: int, length: int) -> None:
+    count = clip.trajectories.groupby("frame").size().reindex(range(len(clip.frames)), fill_value=0)
+    full = np.flatnonzero(count.to_numpy() == count.max())
+    starts = [int(f) for f in full if f + length <= len(clip.frames) and count[f : f + length].min() == count.max()]  # fmt: skip
+    starts = starts[:: max(1, len(starts) // 3)][:3]
+    print(
+        f"\n[filter] filters started on the ground truth at frames {starts}, {length} frames "
+        f"each, {budget} particles: mean x-y error, metres (no detection, no re-initialisation)"
+    )
+    rows = []
+    for label, params in FILTER_VARIANTS:
+        for use_mask in (False, True):
+            runs = [
+                run_filters(clip, f, length, budget, use_mask=use_mask, **params) for f in starts
+            ]
+            rows.append(
+                (
+                    label,
+                    "mask" if use_mask else "-",
+                    f"{np.mean([r.error_m for r in runs]):.3f}",
+                    "  ".join(f"{r.error_m:.3f}" for r in runs),
+                )
+            )
+    table(rows, ("likelihood", "foreground", "mean error", "per start"))
 
 
 # --------------------------------------------------------------------------- main
@@ -432,6 +542,7 @@ def main() -> None:
     p.add_argument("--section", choices=(*SECTIONS, "all"), default="all")
     p.add_argument("--frames", type=int, default=12, help="frames to use from the dataset")
     p.add_argument("--budgets", type=int, nargs="+", default=[500, 1000])
+    p.add_argument("--length", type=int, default=40, help="frames per filter run (filter)")
     p.add_argument(
         "--wait-quiet",
         type=float,
@@ -451,6 +562,7 @@ def main() -> None:
         "flow": lambda: section_flow(clip),
         "occlusion": lambda: section_occlusion(clip),
         "colour": lambda: section_colour(clip),
+        "filter": lambda: section_filter(clip, args.budgets[0], args.length),
         "speed": lambda: section_speed(clip, args.budgets),
     }
     for name in sections:

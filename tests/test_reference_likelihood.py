@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from mhbench.camera import Camera
-from mhbench.errors import UserInputError
+from mhbench.errors import MhbenchError, UserInputError
 from mhbench.trackers.reference.appearance import BinnedImage, HistogramConfig
 from mhbench.trackers.reference.likelihood import (
     CameraCues,
@@ -136,14 +136,18 @@ def axis_camera() -> Camera:
 def test_motion_integral_means_with_and_without_mask():
     flow = np.zeros((60, 80, 2), dtype=np.float32)
     flow[:, 40:, 0] = 4.0  # the right half moves 4 px/frame to the right
-    field = MotionField(flow=flow, scale=0.5)
-    mi = MotionIntegral(field)
+    field = MotionField(flow=flow, scale=0.5, image_shape=(H, W))
     rects = np.array([[0.0, 0.0, 79.0, 119.0], [80.0, 0.0, 159.0, 119.0], [40.0, 0, 119.0, 119]])
-    np.testing.assert_allclose(mi.mean(rects), [[0.0, 0.0], [4.0, 0.0], [2.0, 0.0]])
     mask = np.zeros((H, W), dtype=np.uint8)
     mask[:, 100:] = 1  # only the moving part is foreground
-    masked = MotionIntegral(field, mask)
-    np.testing.assert_allclose(masked.mean(rects), [[0.0, 0.0], [4.0, 0.0], [4.0, 0.0]])
+    for scale in (0.5, 0.25):  # the field as computed, and area-averaged to a coarser grid
+        mi = MotionIntegral(field, scale=scale)
+        assert mi.shape == (round(H * scale), round(W * scale))
+        np.testing.assert_allclose(mi.mean(rects), [[0.0, 0.0], [4.0, 0.0], [2.0, 0.0]])
+        masked = MotionIntegral(field, mask, scale=scale)
+        np.testing.assert_allclose(masked.mean(rects), [[0.0, 0.0], [4.0, 0.0], [4.0, 0.0]])
+    with pytest.raises(MhbenchError, match="mask shape"):
+        MotionIntegral(field, np.ones((10, 10), np.uint8))
 
 
 def test_flow_distance_is_zero_for_the_true_velocity():
@@ -155,7 +159,7 @@ def test_flow_distance_is_zero_for_the_true_velocity():
     cues = [
         CameraCues(
             BinnedImage.from_hsv(np.zeros((H, W, 3), np.uint8), HistogramConfig()),
-            MotionIntegral(MotionField(flow=flow, scale=0.5)),
+            MotionIntegral(MotionField(flow=flow, scale=0.5, image_shape=(H, W))),
         )
     ]
     states = np.array([[[0.0, 0.0, 10.0, 3.0, 0.0, 0.0], [0.0, 0.0, 10.0, 0.0, 0.0, 0.0]]])

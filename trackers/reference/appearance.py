@@ -1,19 +1,26 @@
 """Appearance model (paper §3, §3.1.4): 2D joint H-S histograms and the Bhattacharyya distance.
 
 A target's appearance in each camera is a normalised joint histogram of the
-hue and saturation of the pixels in its image region. The particle filter
-needs such a histogram for every hypothesis in every camera, so the regions
-are axis-aligned rectangles queried from an integral histogram (one integral
-image per bin, built once per camera and frame; a rectangle's histogram is
-then 4 look-ups per bin whatever its size).
+hue and saturation of the pixels in its image region (Eq. 5 compares two).
+The particle filter needs such a histogram for every hypothesis in every
+camera, so the regions are axis-aligned rectangles and their counts come
+from an integral histogram (`IntegralHistogram`): one integral image per bin,
+after which a rectangle's histogram is 4 look-ups per bin whatever its size.
+It is built per target and camera, over the window of cells that target's
+particles span and over only the bins where its reference is non-zero, so
+its cost follows the targets' image area rather than the image size.
 
-The paper gives no bin counts; the default 10 x 10 (hue x saturation) bins
-follow Pérez et al. (2002), "Color-based probabilistic tracking", whose H-S
-histograms and Bhattacharyya likelihood the paper's Eq. 5-6 take up. Pixels
-with too little saturation or value have no reliable hue and are left out
-(``min_saturation``, ``min_value``); so are pixels outside a foreground mask
-when one is given (the paper builds the HSV image from the background-
-segmented one, §3.1.1).
+The image is binned once per camera and frame (`BinnedImage`), on a grid
+subsampled by ``HistogramConfig.scale`` (every 4th pixel by default: cells of
+4 x 4 px at 640x480, where a person 5 m from a paper-lab camera, fx 420 px,
+spans about 10 x 37 cells). The paper gives no bin counts; the default 10 x 10 (hue x
+saturation) follows Pérez et al. (2002), "Color-based probabilistic
+tracking", whose H-S histograms and Bhattacharyya likelihood the paper's
+Eq. 5-6 take up. Pixels with too little saturation or value have no reliable
+hue and can be left out (``min_saturation``, ``min_value``). The paper builds
+the HSV image from the background-segmented one (§3.1.1); with a foreground
+mask, background pixels go to one extra bin by default (see
+`HistogramConfig`).
 """
 
 from __future__ import annotations
@@ -265,7 +272,7 @@ class BinnedImage:
         bands' coefficients. An empty band contributes zeros.
         """
         c = self.part_counts(rects)
-        return (normalise(c) / c.shape[1]).reshape(len(c), -1)
+        return (normalise(c) / c.shape[1]).reshape(len(c), self.config.length)
 
     def integral(
         self, rects: np.ndarray | None = None, bins: np.ndarray | None = None

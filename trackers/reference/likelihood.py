@@ -58,7 +58,6 @@ from .appearance import (
     cell_ranges,
     range_windows,
     rect_corners,
-    subsample,
     sum_rects,
 )
 from .occlusion import OcclusionResult, bounding_rects, box_vertices, project_vertices
@@ -127,26 +126,42 @@ class MotionIntegral:
     """Integral images of a `MotionField`: the mean motion in any rectangle in O(1).
 
     ``mask``: optional (H, W) full-resolution foreground mask (non-zero:
-    foreground); the mean is then over foreground cells only.
+    foreground); the mean is then over foreground pixels only. ``scale``:
+    the field is area-averaged down to this fraction of the image size
+    first (when coarser than the field), since only means over boxes are
+    asked for; every cell then holds the mean motion of the foreground in
+    it and the foreground's share as its weight.
     """
 
-    def __init__(self, motion: MotionField, mask: np.ndarray | None = None) -> None:
+    def __init__(
+        self, motion: MotionField, mask: np.ndarray | None = None, scale: float = 0.25
+    ) -> None:
         import cv2
 
         flow = motion.flow.astype(np.float32, copy=False)
         h, w = flow.shape[:2]
-        weight = np.ones((h, w), dtype=np.float32)
-        if mask is not None:
-            weight = (subsample(mask, motion.scale) != 0).astype(np.float32)
-            if weight.shape != (h, w):
-                raise MhbenchError(
-                    f"MotionIntegral: mask at scale {motion.scale} is {weight.shape}, "
-                    f"the motion field is {(h, w)}"
-                )
-        layers = np.dstack([flow * weight[..., None], weight])
-        table = cv2.integral(layers, sdepth=cv2.CV_64F)  # (h+1, w+1, 3)
-        self.shape = (h, w)
-        self.scale = motion.scale
+        H, W = motion.image_shape
+        fx, fy = cv2.split(flow)
+        if mask is None:
+            weight = np.ones((h, w), dtype=np.float32)
+        elif mask.shape != (H, W):
+            raise MhbenchError(
+                f"MotionIntegral: mask shape {mask.shape} is not the image's {(H, W)}"
+            )
+        else:
+            weight = cv2.resize(
+                (mask != 0).astype(np.float32), (w, h), interpolation=cv2.INTER_AREA
+            )
+            fx, fy = cv2.multiply(fx, weight), cv2.multiply(fy, weight)
+        layers = cv2.merge([fx, fy, weight])
+        if scale < motion.scale:
+            size = (max(1, round(W * scale)), max(1, round(H * scale)))
+            layers = cv2.resize(layers, size, interpolation=cv2.INTER_AREA)
+        else:
+            scale = motion.scale
+        table = cv2.integral(layers, sdepth=cv2.CV_64F)  # (h'+1, w'+1, 3)
+        self.shape = layers.shape[:2]
+        self.scale = scale
         self.table = table.reshape(-1, 3)
 
     def mean(self, rects: np.ndarray) -> np.ndarray:
@@ -154,7 +169,7 @@ class MotionIntegral:
         ranges = cell_ranges(rects, self.scale, self.shape)
         sums = sum_rects(self.table, rect_corners(ranges, (0, 0, *self.shape)))
         count = sums[:, 2:3]
-        return np.where(count > 0.5, sums[:, :2] / np.maximum(count, 1.0), 0.0)
+        return np.where(count > 1e-6, sums[:, :2] / np.maximum(count, 1e-6), 0.0)
 
 
 @dataclass(frozen=True)

@@ -111,10 +111,12 @@ class MotionField:
     one frame ago is ``position - flow``). ``scale``: grid cell ``(c, r)``
     is centred on full-resolution pixel ``((c + 0.5) / scale - 0.5, (r +
     0.5) / scale - 0.5)``, the convention of `mhbench.camera.Camera.scaled`.
+    ``image_shape``: (H, W) of the full-resolution image.
     """
 
     flow: np.ndarray
     scale: float
+    image_shape: tuple[int, int]
 
 
 class OpticalFlow:
@@ -153,7 +155,7 @@ class OpticalFlow:
         backward = self._backward(gray, previous)
         # grid cells are 1/scale full-resolution pixels wide; motion = -backward flow
         flow = backward * np.float32(-1.0 / self.config.scale)
-        return MotionField(flow=flow, scale=self.config.scale)
+        return MotionField(flow=flow, scale=self.config.scale, image_shape=bgr.shape[:2])
 
     def _backward(self, current: np.ndarray, previous: np.ndarray) -> np.ndarray:
         import cv2
