@@ -427,7 +427,7 @@ def run_filters(
                 ref = np.stack([c.image.histograms(occ.rects[:, m]) for m, c in enumerate(cues)], 1)
                 valid = occ.visible_fraction >= 0.7
             res = lk.evaluate(
-                cams, cues, bank.states, sizes, ref, valid, lk.view_weights(occ), dt, config,
+                cams, cues, bank.states, sizes, ref, valid, occ, dt, config,
                 **weights,
             )  # fmt: skip
             t.append(time.perf_counter())
@@ -494,12 +494,14 @@ def section_speed(clip: Clip, budgets: list[int]) -> None:
 
 FILTER_VARIANTS = (
     ("colour only", {"w_colour": 1.0, "w_flow": 0.0}),
+    ("colour only, lambda 0.005", {"w_colour": 1.0, "w_flow": 0.0, "colour_lambda": 0.005}),
+    ("colour only, lambda 0.01", {"w_colour": 1.0, "w_flow": 0.0, "colour_lambda": 0.01}),
+    ("colour only, paper_log", {"w_colour": 1.0, "w_flow": 0.0, "form": "paper_log"}),
+    ("colour only, no occlusion weights", {"w_colour": 1.0, "w_flow": 0.0, "occlusion_weighting": False}),
     ("flow only", {"w_colour": 0.0, "w_flow": 1.0}),
     ("Eq. 9 sum, 0.5 / 0.5", {"fusion": "sum"}),
     ("product, 0.5 / 0.5", {"fusion": "product"}),
     ("product, 0.8 / 0.2", {"fusion": "product", "w_colour": 0.8, "w_flow": 0.2}),
-    ("colour only, paper_log", {"w_colour": 1.0, "w_flow": 0.0, "form": "paper_log"}),
-    ("colour only, no occlusion weights", {"w_colour": 1.0, "w_flow": 0.0, "occlusion_weighting": False}),
 )  # fmt: skip
 
 

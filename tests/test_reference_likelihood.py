@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -188,18 +189,33 @@ def test_evaluate_ranks_the_truth_first_and_switches_modalities():
     states[0, :, :3] = TRUTH + rng.normal(0.0, 0.3, (50, 3)) * [1, 1, 0]
     states[0, 0, :3] = TRUTH
     valid = np.ones((1, 2), dtype=bool)
-    weight = np.ones((1, 2))
-    res = evaluate(cams, cues, states, SIZE, reference, valid, weight, 0.1, w_flow=0.0)
+    occ = occlusion_test(cams, TRUTH[None], SIZE)
+    res = evaluate(cams, cues, states, SIZE, reference, valid, occ, 0.1, w_flow=0.0)
     assert res.log_global.shape == (1, 50) and res.log_flow is None
     assert int(np.argmax(res.log_global[0])) == 0
     np.testing.assert_allclose(res.log_global, res.log_colour)
     # without a valid reference the colour term says nothing
-    blind = evaluate(cams, cues, states, SIZE, reference, ~valid, weight, 0.1)
+    blind = evaluate(cams, cues, states, SIZE, reference, ~valid, occ, 0.1)
     np.testing.assert_array_equal(blind.log_global, 0.0)
     # no motion fields: the flow weight alone gives no information either
-    flow_only = evaluate(cams, cues, states, SIZE, reference, valid, weight, 0.1, w_colour=0.0)
+    flow_only = evaluate(cams, cues, states, SIZE, reference, valid, occ, 0.1, w_colour=0.0)
     assert flow_only.log_colour is None and flow_only.log_flow is None
     np.testing.assert_array_equal(flow_only.log_global, 0.0)
+
+
+def test_evaluate_weighs_occluded_views_less_unless_switched_off():
+    cams, cues, reference = cues_and_reference(HistogramConfig(scale=0.5))
+    states = np.zeros((1, 3, 6))
+    states[0, :, :3] = TRUTH + np.array([[0.2, 0.1, 0.0], [-0.1, 0.3, 0.0], [0.0, 0.0, 0.0]])
+    valid = np.ones((1, 2), dtype=bool)
+    full = occlusion_test(cams, TRUTH[None], SIZE)
+    half = dataclasses.replace(full, visible_fraction=np.array([[0.5, 1.0]]))
+    lam = 0.02
+    for weighting, w0 in ((True, 0.5), (False, 1.0)):
+        cfg = LikelihoodConfig(colour_lambda=lam, occlusion_weighting=weighting)
+        res = evaluate(cams, cues, states, SIZE, reference, valid, half, 0.1, cfg, w_flow=0.0)
+        d = res.colour_distance[0]
+        np.testing.assert_allclose(res.log_colour[0], -(w0 * d[:, 0] ** 2 + d[:, 1] ** 2) / lam)
 
 
 def test_config_is_validated():

@@ -366,7 +366,7 @@ def evaluate(
     sizes: ArrayLike,
     reference: np.ndarray,
     reference_valid: np.ndarray,
-    view_weight: np.ndarray,
+    occlusion: OcclusionResult,
     dt: float,
     config: LikelihoodConfig | None = None,
     *,
@@ -378,13 +378,16 @@ def evaluate(
     ``states``: (T, n, 6) particles; ``sizes``: (T, 3) or (3,) box sizes;
     ``reference``: (T, C, B) reference histograms; ``reference_valid``: (T,
     C) bool (views without a reference do not count in the colour term);
-    ``view_weight``: (T, C) from `view_weights`; ``dt``: frame interval, s;
+    ``occlusion``: the occlusion test of the targets' current estimates (its
+    `view_weights` weigh the views, per ``config.occlusion_weighting``);
+    ``dt``: frame interval, s;
     ``w_colour``, ``w_flow``: Eq. 9 weights, scalars or (T,).
     """
     config = config or LikelihoodConfig()
     if len(cues) != len(cameras):
         raise MhbenchError(f"likelihood: {len(cameras)} cameras but {len(cues)} cue sets")
     rects = hypothesis_rects(cameras, states[..., :3], sizes)
+    view_weight = view_weights(occlusion, config.occlusion_weighting)
     use_colour = np.any(np.asarray(w_colour) > 0)
     use_flow = np.any(np.asarray(w_flow) > 0) and any(c.motion is not None for c in cues)
     colour_d = flow_d = log_c = log_f = None
