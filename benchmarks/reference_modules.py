@@ -12,7 +12,8 @@ frames to 640x480 (and its calibration with them) for the timings.
 Sections (``--section all`` runs every one):
 
 ``flow``        optical flow methods (OpenCV DIS presets, Farneback) at flow
-                scales 0.5 and 1: ms per camera image; endpoint error (EPE,
+                scales 0.5 and 1: wall and process-CPU ms per camera image
+                (CPU time sums OpenCV's threads); endpoint error (EPE,
                 full-resolution px/frame) of (a) the frame shifted by a known
                 (3.3, -2.2) px, median over the inner 60% of the image, and
                 (b) the targets: mean flow over foreground pixels (frame vs
@@ -185,14 +186,15 @@ def section_flow(clip: Clip) -> None:
     for label, kw in FLOW_VARIANTS:
         for scale in (0.5, 1.0):
             flows = [OpticalFlow(FlowConfig(scale=scale, **kw)) for _ in clip.cameras]
-            times, epe = [], []
+            times, cpu, epe = [], [], []
             with Others() as o:
                 for f, images in enumerate(clip.frames):
                     for m, img in enumerate(images):
-                        t = time.perf_counter()
+                        t, c = time.perf_counter(), time.process_time()
                         motion = flows[m](img)
                         if motion is not None:
                             times.append(time.perf_counter() - t)
+                            cpu.append(time.process_time() - c)
                             epe += target_epe(clip, f, m, motion)
             shift_epe = []
             for img in clip.frames[len(clip.frames) // 2]:
@@ -206,6 +208,7 @@ def section_flow(clip: Clip) -> None:
                 (
                     f"{label}, {scale:g}",
                     f"{1e3 * statistics.median(times):.1f}",
+                    f"{1e3 * statistics.median(cpu):.1f}",
                     f"{statistics.median(epe):.2f}",
                     f"{statistics.mean(epe):.2f}",
                     f"{statistics.median(shift_epe):.2f}",
@@ -217,7 +220,16 @@ def section_flow(clip: Clip) -> None:
     print(f"\n[flow] {len(clip.frames) - 1} frame pairs x {len(clip.cameras)} cameras, {w}x{h}")
     table(
         rows,
-        ("method, scale", "ms/image", "EPE tgt med", "EPE tgt mean", "EPE shift", "views", "busy"),
+        (
+            "method, scale",
+            "wall ms",
+            "cpu ms",
+            "EPE tgt med",
+            "EPE tgt mean",
+            "EPE shift",
+            "views",
+            "busy",
+        ),
     )
 
 
@@ -405,7 +417,10 @@ def run_filters(
     with Others() as o:
         for f in range(start, start + n_frames):
             images = clip.frames[f]
-            masks = [foreground(i, p) if use_mask else None for i, p in zip(images, clip.plates[f], strict=True)]  # fmt: skip
+            masks = [
+                foreground(i, p) if use_mask else None
+                for i, p in zip(images, clip.plates[f], strict=True)
+            ]
             t, c = [time.perf_counter()], [time.process_time()]
             views = pre(images)
             t.append(time.perf_counter())
@@ -427,9 +442,17 @@ def run_filters(
                 ref = np.stack([c.image.histograms(occ.rects[:, m]) for m, c in enumerate(cues)], 1)
                 valid = occ.visible_fraction >= 0.7
             res = lk.evaluate(
-                cams, cues, bank.states, sizes, ref, valid, occ, dt, config,
+                cams,
+                cues,
+                bank.states,
+                sizes,
+                ref,
+                valid,
+                occ,
+                dt,
+                config,
                 **weights,
-            )  # fmt: skip
+            )
             t.append(time.perf_counter())
             c.append(time.process_time())
             bank.update(res.log_global)
@@ -497,18 +520,25 @@ FILTER_VARIANTS = (
     ("colour only, lambda 0.005", {"w_colour": 1.0, "w_flow": 0.0, "colour_lambda": 0.005}),
     ("colour only, lambda 0.01", {"w_colour": 1.0, "w_flow": 0.0, "colour_lambda": 0.01}),
     ("colour only, paper_log", {"w_colour": 1.0, "w_flow": 0.0, "form": "paper_log"}),
-    ("colour only, no occlusion weights", {"w_colour": 1.0, "w_flow": 0.0, "occlusion_weighting": False}),
+    (
+        "colour only, no occlusion weights",
+        {"w_colour": 1.0, "w_flow": 0.0, "occlusion_weighting": False},
+    ),
     ("flow only", {"w_colour": 0.0, "w_flow": 1.0}),
     ("Eq. 9 sum, 0.5 / 0.5", {"fusion": "sum"}),
     ("product, 0.5 / 0.5", {"fusion": "product"}),
     ("product, 0.8 / 0.2", {"fusion": "product", "w_colour": 0.8, "w_flow": 0.2}),
-)  # fmt: skip
+)
 
 
 def section_filter(clip: Clip, budget: int, length: int) -> None:
     count = clip.trajectories.groupby("frame").size().reindex(range(len(clip.frames)), fill_value=0)
     full = np.flatnonzero(count.to_numpy() == count.max())
-    starts = [int(f) for f in full if f + length <= len(clip.frames) and count[f : f + length].min() == count.max()]  # fmt: skip
+    starts = [
+        int(f)
+        for f in full
+        if f + length <= len(clip.frames) and count[f : f + length].min() == count.max()
+    ]
     starts = starts[:: max(1, len(starts) // 3)][:3]
     print(
         f"\n[filter] filters started on the ground truth at frames {starts}, {length} frames "

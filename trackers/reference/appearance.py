@@ -83,8 +83,8 @@ class HistogramConfig:
     def __post_init__(self) -> None:
         if not (self.h_bins >= 1 and self.s_bins >= 1 and self.h_bins * self.s_bins < EXCLUDED - 1):
             raise UserInputError(
-                f"histogram bins: expected h_bins, s_bins >= 1 with h_bins * s_bins < {EXCLUDED - 1}, "
-                f"got {self.h_bins} x {self.s_bins}"
+                "histogram bins: expected h_bins, s_bins >= 1 with h_bins * s_bins < "
+                f"{EXCLUDED - 1}, got {self.h_bins} x {self.s_bins}"
             )
         for name in ("min_saturation", "min_value"):
             if not 0 <= getattr(self, name) <= 255:
@@ -171,7 +171,7 @@ def _subsample(image: np.ndarray, rows: np.ndarray, cols: np.ndarray) -> np.ndar
 
 
 def cell_ranges(rects: np.ndarray, scale: float, shape: tuple[int, int]) -> np.ndarray:
-    """Half-open cell ranges ``(r0, c0, r1, c1)`` (..., 4) int of rectangles (..., 4) on an (h, w) grid.
+    """Half-open cell ranges ``(r0, c0, r1, c1)`` (..., 4) int of rectangles (..., 4), (h, w) grid.
 
     ``rects``: ``(x0, y0, x1, y1)`` in full-resolution pixels, inclusive; a
     cell counts when its centre lies in the rectangle (see `HistogramConfig`
@@ -190,7 +190,7 @@ def cell_ranges(rects: np.ndarray, scale: float, shape: tuple[int, int]) -> np.n
 
 
 def range_windows(ranges: np.ndarray) -> np.ndarray:
-    """The smallest window ``(r0, c0, r1, c1)`` (G, 4) holding each group's cell ranges (G, R, 4)."""
+    """The smallest window ``(r0, c0, r1, c1)`` (G, 4) holding each group's ranges (G, R, 4)."""
     return np.concatenate([ranges[..., :2].min(axis=-2), ranges[..., 2:].max(axis=-2)], axis=-1)
 
 
@@ -325,7 +325,7 @@ class IntegralHistogram:
             self.table = cv2.integral(lut[sub], sdepth=cv2.CV_32S).reshape(-1, k + 1)
 
     def sums(self, rects: np.ndarray) -> np.ndarray:
-        """Counts (R, K + 1) float64 of the bins, then of all counted cells, in rectangles (R, 4)."""
+        """Counts (R, K + 1) float64 in rectangles (R, 4): the bins', then every counted cell's."""
         ranges = cell_ranges(
             np.reshape(rects, (-1, 4)), self.image.config.scale, self.image.bins.shape
         )

@@ -1,4 +1,4 @@
-"""Likelihood of the particle hypotheses (paper §3.1.4, Eq. 5-9), vectorised over particles x cameras.
+"""Likelihood of the particles (paper §3.1.4, Eq. 5-9), vectorised over particles x cameras.
 
 For every particle (a box-centre hypothesis with a velocity) and camera:
 

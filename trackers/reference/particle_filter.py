@@ -228,7 +228,8 @@ class ParticleBank:
         ll = np.asarray(log_likelihood, dtype=np.float64)
         if ll.shape != self.weights.shape:
             raise MhbenchError(
-                f"ParticleBank.update: expected log-likelihoods {self.weights.shape}, got {ll.shape}"
+                f"ParticleBank.update: expected log-likelihoods of shape {self.weights.shape}, "
+                f"got {ll.shape}"
             )
         ll = np.where(np.isnan(ll), -np.inf, ll)
         peak = ll.max(axis=1, keepdims=True)
