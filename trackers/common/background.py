@@ -1,0 +1,212 @@
+"""Per-camera background model and foreground masks (the background segmentation of paper §3.1.1).
+
+The reference image is the dataset's empty-scene plate of the current
+lighting state when there are plates (`mhbench.tracker.SceneInfo.backgrounds`;
+the plate whose mean brightness is nearest the frame's), otherwise the
+per-pixel median of the first frames. A pixel is foreground when it differs
+from the reference in a way a shadow or a highlight cannot explain: the
+colour model of Horprasert et al. (1999) splits the difference between a
+pixel ``I`` and its reference ``E`` (RGB vectors) into a brightness ratio
+``alpha = I.E / E.E`` and a chromatic distortion ``|I - alpha E| / |E|``.
+A shadow darkens (``alpha < 1``) without changing the colour; a person
+changes the colour or is much darker or brighter than any shadow.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mhbench.errors import UserInputError
+
+__all__ = ["BackgroundModel", "ForegroundParams", "foreground_mask"]
+
+
+@dataclass(frozen=True)
+class ForegroundParams:
+    """How a pixel is told from the background.
+
+    Attributes:
+        min_difference: ``|I - E|`` (RGB distance, 0-255 units) at or below
+            which a pixel is background whatever the ratios say (sensor
+            noise, black-on-black).
+        chroma: chromatic distortion ``|I - alpha E| / |E|`` above which a
+            pixel is foreground (a change of colour, not of brightness).
+        dark_ratio: brightness ratio ``alpha`` below which a pixel is
+            foreground (darker than any shadow).
+        bright_ratio: ``alpha`` above which a pixel is foreground.
+        blur_px: side of the Gaussian kernel applied to image and reference
+            before comparing (odd; 0 or 1 for none): averages render and
+            sensor noise.
+        open_px: side of the elliptical kernel of the morphological opening
+            (removes specks; 0 or 1 for none).
+        close_px: side of the kernel of the closing that follows (fills
+            holes; 0 or 1 for none).
+    """
+
+    min_difference: float = 24.0
+    chroma: float = 0.12
+    dark_ratio: float = 0.55
+    bright_ratio: float = 1.6
+    blur_px: int = 5
+    open_px: int = 3
+    close_px: int = 7
+
+    def __post_init__(self) -> None:
+        if not (0.0 < self.dark_ratio < 1.0 < self.bright_ratio):
+            raise UserInputError(
+                f"foreground: expected 0 < dark_ratio < 1 < bright_ratio, got "
+                f"{self.dark_ratio}, {self.bright_ratio}"
+            )
+        if self.min_difference < 0 or self.chroma <= 0:
+            raise UserInputError(
+                f"foreground: expected min_difference >= 0 and chroma > 0, got "
+                f"{self.min_difference}, {self.chroma}"
+            )
+        for name in ("blur_px", "open_px", "close_px"):
+            value = getattr(self, name)
+            if not isinstance(value, int) or value < 0:
+                raise UserInputError(f"foreground: {name} must be an int >= 0, got {value!r}")
+        if self.blur_px > 1 and self.blur_px % 2 == 0:
+            raise UserInputError(f"foreground: blur_px must be odd, got {self.blur_px}")
+
+
+def _smooth(image: np.ndarray, blur_px: int) -> NDArray[np.float32]:
+    import cv2
+
+    out = image.astype(np.float32)
+    return cv2.GaussianBlur(out, (blur_px, blur_px), 0) if blur_px > 1 else out
+
+
+def _morph(mask: np.ndarray, op: int, size: int) -> np.ndarray:
+    import cv2
+
+    if size <= 1:
+        return mask
+    kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (size, size))
+    return cv2.morphologyEx(mask, op, kernel)
+
+
+def _check_image(image: np.ndarray, what: str) -> np.ndarray:
+    a = np.asarray(image)
+    if a.ndim != 3 or a.shape[2] != 3 or a.dtype != np.uint8:
+        raise UserInputError(
+            f"{what}: expected an (H, W, 3) uint8 BGR image, got {a.dtype} {a.shape}"
+        )
+    return a
+
+
+def _compare(
+    image: NDArray[np.float32],
+    ref: NDArray[np.float32],
+    ref_sq: NDArray[np.float32],
+    p: ForegroundParams,
+) -> np.ndarray:
+    """Foreground (H, W) uint8 0/1 of smoothed ``image`` against smoothed ``ref``; ``ref_sq`` = E.E."""
+    import cv2
+
+    diff = image - ref
+    dist_sq = (diff * diff).sum(axis=2)
+    dot = (image * ref).sum(axis=2)
+    ee = np.maximum(
+        ref_sq, 1.0
+    )  # a black reference: the ratios are meaningless, min_difference rules
+    alpha = dot / ee
+    chroma_sq = np.maximum((image * image).sum(axis=2) / ee - alpha * alpha, 0.0)
+    changed = (chroma_sq > p.chroma**2) | (alpha < p.dark_ratio) | (alpha > p.bright_ratio)
+    mask = (changed & (dist_sq > p.min_difference**2)).astype(np.uint8)
+    mask = _morph(mask, cv2.MORPH_OPEN, p.open_px)
+    return _morph(mask, cv2.MORPH_CLOSE, p.close_px)
+
+
+def foreground_mask(
+    image: np.ndarray, background: np.ndarray, params: ForegroundParams | None = None
+) -> np.ndarray:
+    """Foreground mask (H, W) uint8, 1 = foreground, of a BGR ``image`` against a ``background``.
+
+    Both (H, W, 3) uint8 BGR of the same size. See `ForegroundParams`.
+    """
+    p = params or ForegroundParams()
+    image = _check_image(image, "foreground image")
+    background = _check_image(background, "background image")
+    if image.shape != background.shape:
+        raise UserInputError(
+            f"foreground: image {image.shape} and background {background.shape} differ in size"
+        )
+    ref = _smooth(background, p.blur_px)
+    return _compare(_smooth(image, p.blur_px), ref, (ref * ref).sum(axis=2), p)
+
+
+class BackgroundModel:
+    """One camera's background and its foreground masks, frame after frame.
+
+    ``plates``: lighting state -> (H, W, 3) uint8 BGR empty-scene plate;
+    for each frame the plate whose mean brightness is nearest the frame's is
+    the reference (ties: first state in sorted order). Without plates the
+    reference is the per-pixel median of the frames seen so far, up to
+    ``n_median_frames`` (then frozen): the first frame is all background,
+    and anyone standing still through the first frames becomes background.
+    """
+
+    def __init__(
+        self,
+        plates: Mapping[str, np.ndarray] | None = None,
+        *,
+        n_median_frames: int = 25,
+        params: ForegroundParams | None = None,
+    ) -> None:
+        if n_median_frames < 1:
+            raise UserInputError(f"background: n_median_frames must be >= 1, got {n_median_frames}")
+        self.params = params or ForegroundParams()
+        self.n_median_frames = n_median_frames
+        plates = plates or {}
+        self._states = sorted(plates)
+        self._plates = [_check_image(plates[s], f"background plate {s!r}") for s in self._states]
+        self._plate_means = np.array([float(p.mean()) for p in self._plates])
+        self._refs: dict[int, tuple[NDArray[np.float32], NDArray[np.float32]]] = {}
+        self._history: list[np.ndarray] | None = []
+        self._median: tuple[NDArray[np.float32], NDArray[np.float32]] | None = None
+
+    @property
+    def has_plates(self) -> bool:
+        """Whether the reference comes from empty-scene plates (else from a median of frames)."""
+        return bool(self._plates)
+
+    def plate_state(self, image: np.ndarray) -> str | None:
+        """The lighting state whose plate is nearest ``image`` in mean brightness (None: no plates)."""
+        if not self._plates:
+            return None
+        return self._states[self._nearest_plate(image)]
+
+    def _nearest_plate(self, image: np.ndarray) -> int:
+        return int(np.argmin(np.abs(self._plate_means - float(image.mean()))))
+
+    def _reference(self, image: np.ndarray) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+        if self._plates:
+            i = self._nearest_plate(image)
+            if i not in self._refs:
+                ref = _smooth(self._plates[i], self.params.blur_px)
+                self._refs[i] = (ref, (ref * ref).sum(axis=2))
+            return self._refs[i]
+        if self._history is not None:  # still learning
+            self._history.append(image.copy())
+            med = np.median(np.stack(self._history), axis=0).round().astype(np.uint8)
+            ref = _smooth(med, self.params.blur_px)
+            self._median = (ref, (ref * ref).sum(axis=2))
+            if len(self._history) == self.n_median_frames:
+                self._history = None  # frozen from now on
+        assert self._median is not None
+        return self._median
+
+    def apply(self, image: np.ndarray) -> np.ndarray:
+        """Foreground mask (H, W) uint8 (1 = foreground) of the next frame's BGR ``image``."""
+        image = _check_image(image, "foreground image")
+        if self._plates and image.shape != self._plates[0].shape:
+            raise UserInputError(
+                f"background: frame {image.shape} and plate {self._plates[0].shape} differ in size"
+            )
+        ref, ref_sq = self._reference(image)
+        return _compare(_smooth(image, self.params.blur_px), ref, ref_sq, self.params)

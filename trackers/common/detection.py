@@ -1,0 +1,105 @@
+"""Targets on the floor from foreground masks: a greedy scan of the occupancy of every floor cell.
+
+Paper §3.1.2: a target is recorded where the occupancy passes a threshold
+in 2 or more cameras, and duplicates are suppressed. Scored naively, a
+floor cell where the lines of sight of two different people cross passes in
+2 cameras too (a "ghost"), and so do the neighbours of every real person.
+So the scan is greedy, in the spirit of POM (Fleuret et al. 2008): take the
+candidate with the highest mean occupancy over the cameras that see it,
+refine its position to the score-weighted centre of the candidates in its
+3 x 3 cell neighbourhood, drop every cell closer than the minimum
+separation (non-maximum suppression on the ground plane), mark the pixels
+of a person-sized box there as explained in every camera, and score the
+rest again with those pixels left out (`occupancy.occupancy` with
+``excluded``): a cell whose box is mostly explained in a camera is not seen
+by that camera. Repeat until no cell passes. A ghost's support is someone
+else's pixels, so it fails once they are explained; a real person standing
+behind another keeps the cameras that see them apart.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from mhbench.errors import UserInputError
+from mhbench.trackers.common.floor_grid import FloorGrid, GridProjection
+from mhbench.trackers.common.occupancy import occupancy
+
+__all__ = ["FloorDetections", "detect_on_floor"]
+
+
+@dataclass(frozen=True)
+class FloorDetections:
+    """One frame's detections, in the order they were found (best first).
+
+    ``xy``: (k, 2) float64 floor positions, metres; ``score``: (k,) mean
+    occupancy over the cameras that see the cell; ``cell``: (k,) int64 grid
+    index of the peak cell.
+    """
+
+    xy: NDArray[np.float64]
+    score: NDArray[np.float64]
+    cell: NDArray[np.int64]
+
+    def __len__(self) -> int:
+        return len(self.xy)
+
+
+def detect_on_floor(
+    masks: Sequence[np.ndarray],
+    projection: GridProjection,
+    grid: FloorGrid,
+    threshold: float,
+    min_cameras: int = 2,
+    min_separation_m: float = 0.5,
+    explained: GridProjection | None = None,
+    max_targets: int = 100,
+    min_free: float = 0.5,
+) -> FloorDetections:
+    """Detect targets in one frame's foreground ``masks`` (one (H, W) array per camera).
+
+    A cell is a candidate while its occupancy (`occupancy.occupancy`) is
+    >= ``threshold`` in >= ``min_cameras`` cameras; ``min_separation_m``:
+    no two detections closer on the floor, metres. ``explained``: the grid
+    projected with the box whose rectangles a detection explains (None:
+    nothing is explained, plain non-maximum suppression on one occupancy
+    map); ``min_free``: share of a cell's rectangle that must be
+    unexplained for a camera to see the cell. At most ``max_targets``
+    detections. Deterministic: ties go to the lower cell index.
+    """
+    if not 0.0 < threshold <= 1.0:
+        raise UserInputError(f"detection: threshold must be in (0, 1], got {threshold!r}")
+    if min_cameras < 1:
+        raise UserInputError(f"detection: min_cameras must be >= 1, got {min_cameras!r}")
+    work = [(np.asarray(m) != 0).astype(np.uint8) for m in masks]
+    done = [np.zeros_like(m) for m in work]  # explained pixels
+    alive = np.ones(len(grid), dtype=bool)
+    near = 1.5 * grid.cell_m + 1e-9
+    xy, score, cell = [], [], []
+    occ = occupancy(work, projection)
+    while len(xy) < max_targets:
+        ok = alive & (occ.cameras_over(threshold) >= min_cameras)
+        if not ok.any():
+            break
+        s = np.where(ok, occ.mean_visible(), -1.0)
+        c = int(np.argmax(s))  # first maximum: the lower index wins ties
+        around = ok & (np.max(np.abs(grid.centres - grid.centres[c]), axis=1) <= near)
+        w = s[around]
+        xy.append((w[:, None] * grid.centres[around]).sum(axis=0) / w.sum())
+        score.append(s[c])
+        cell.append(c)
+        alive &= np.hypot(*(grid.centres - grid.centres[c]).T) >= min_separation_m
+        if explained is not None:
+            for k, m in enumerate(done):
+                x0, y0, x1, y1 = explained.rects[c, k]
+                m[y0:y1, x0:x1] = 1
+            occ = occupancy(work, projection, done, min_free)
+    return FloorDetections(
+        np.array(xy, dtype=np.float64).reshape(-1, 2),
+        np.array(score, dtype=np.float64),
+        np.array(cell, dtype=np.int64),
+    )
