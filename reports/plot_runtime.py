@@ -21,12 +21,13 @@ def runtime_figure(
     t = np.arange(len(ms)) / fps
     with svg_figure(path, 10.0, 3.2) as fig:
         ax = fig.add_subplot()
-        usable = {k: v for k, v in module_seconds.items() if len(v) == len(ms)}
         ax.plot(t, ms, color="black", lw=1.0, label="step")
-        # module names are the tracker's strings: the legend numbers them, the page names them
-        for i, v in enumerate(usable.values()):
-            m = np.maximum(np.asarray(v, dtype=np.float64) * 1000.0, floor)
-            ax.plot(t, m, lw=0.8, alpha=0.8, label=f"module {i + 1}")
+        # module names are the tracker's strings: the legend numbers them in the order of
+        # module_seconds, the page names them; one with another number of frames is left out
+        for i, v in enumerate(module_seconds.values()):
+            if len(v) == len(ms):
+                m = np.maximum(np.asarray(v, dtype=np.float64) * 1000.0, floor)
+                ax.plot(t, m, lw=0.8, alpha=0.8, label=f"module {i + 1}")
         ax.axhline(1000.0 / fps, color="#c0392b", ls="--", lw=1.0, label="real time")
         ax.set_ylabel("ms per frame")
         ax.set_xlabel("time (s)")

@@ -369,6 +369,24 @@ def test_site_has_every_page_and_plot(two_runs: Path, tmp_path: Path) -> None:
         assert link not in html and link not in page
 
 
+def test_module_times_are_plotted_and_named(two_runs: Path, tmp_path: Path) -> None:
+    n = tiny_dataset.N_FRAMES
+    modules = {"detect": [0.01] * n, "<b>fuse</b>": [0.002] * n, "0-short": [0.1]}
+    edit_json(two_runs / "clean" / "run.json", module_seconds=modules)
+    run = load_run(two_runs / "clean")
+    assert list(run.module_seconds) == sorted(modules)
+    index = build_site([two_runs / "clean"], tmp_path / "site")
+    (page,) = (index.parent / "runs").glob("*/index.html")
+    html = page.read_text(encoding="utf-8")
+    assert "<li>&lt;b&gt;fuse&lt;/b&gt;</li>" in html and "<li>detect</li>" in html
+    assert "reports no per-module time" not in html
+    svg = (page.parent / "runtime.svg").read_text(encoding="utf-8")
+    # numbered in the page's order (0-short, <b>fuse</b>, detect); 0-short has the wrong
+    # number of frames and is left out of the plot
+    assert "<!-- module 1 -->" not in svg
+    assert "<!-- module 2 -->" in svg and "<!-- module 3 -->" in svg
+
+
 def test_site_is_deterministic(two_runs: Path, tmp_path: Path) -> None:
     build_site([two_runs], tmp_path / "a")
     build_site([two_runs], tmp_path / "b")
