@@ -226,9 +226,13 @@ def eval_(
         ),
     ] = 3600.0,
     threshold: Annotated[float, typer.Option(help="Matching distance, metres.")] = 0.5,
+    report: Annotated[
+        bool, typer.Option(help="Write the HTML report of the runs to OUTPUT/report/.")
+    ] = True,
 ) -> None:
     """Run a tracker on datasets and score it; results per dataset in OUTPUT/<dataset name>/,
-    one summary row per dataset (and their combination) in OUTPUT/summary.csv."""
+    one summary row per dataset (and their combination) in OUTPUT/summary.csv, and an
+    HTML report in OUTPUT/report/."""
     from mhbench.evaluate import (
         combined_summary,
         run_tracker_command,
@@ -285,6 +289,10 @@ def eval_(
         rows.append({"run": "combined", "status": "ok", **combined_summary(scores)})
     if rows:
         write_summary(rows, output / "summary.csv")
+    if report and scores:
+        from mhbench.reports import write_run_report
+
+        typer.echo(f"report: {write_run_report(output)}")
     if failed:
         raise MhbenchError(
             f"{len(failed)} of {len(datasets)} runs failed; the others are in {output}"

@@ -31,6 +31,14 @@ def test_oracle_scores_perfectly(
     assert results["axis_errors"]["overall"]["x"]["rmse"] == 0.0
     summary = pd.read_csv(tmp_path / "res" / "ds" / "summary.csv")
     assert summary.loc[0, "run"] == "oracle" and summary.loc[0, "IDF1"] == 1.0
+    assert (tmp_path / "res" / "report" / "index.html").is_file()  # a report by default
+    assert (
+        main(
+            ["eval", str(dataset), "--tracker", "oracle", "--no-report", "-o", str(tmp_path / "b")]
+        )
+        == 0
+    )
+    assert not (tmp_path / "b" / "report").exists()
 
 
 def test_noise_parameters_move_the_scores(dataset: Path, tmp_path: Path) -> None:
