@@ -516,22 +516,22 @@ def section_speed(clip: Clip, budgets: list[int]) -> None:
 
 
 FILTER_VARIANTS = (
-    ("colour only", {"w_colour": 1.0, "w_flow": 0.0}),
-    ("colour only, lambda 0.005", {"w_colour": 1.0, "w_flow": 0.0, "colour_lambda": 0.005}),
-    ("colour only, lambda 0.01", {"w_colour": 1.0, "w_flow": 0.0, "colour_lambda": 0.01}),
-    ("colour only, paper_log", {"w_colour": 1.0, "w_flow": 0.0, "form": "paper_log"}),
-    (
-        "colour only, no occlusion weights",
-        {"w_colour": 1.0, "w_flow": 0.0, "occlusion_weighting": False},
-    ),
-    ("flow only", {"w_colour": 0.0, "w_flow": 1.0}),
+    ("colour, lambda 0.02", {"w_flow": 0.0, "colour_lambda": 0.02}),
+    ("colour, lambda 0.1", {"w_flow": 0.0, "colour_lambda": 0.1}),
+    ("colour, lambda 0.2", {"w_flow": 0.0, "colour_lambda": 0.2}),
+    ("colour, printed Eq. 6", {"w_flow": 0.0, "form": "paper_log"}),
+    ("colour, lambda 0.1, no occlusion weights", {"w_flow": 0.0, "occlusion_weighting": False}),
+    ("flow", {"w_colour": 0.0}),
     ("Eq. 9 sum, 0.5 / 0.5", {"fusion": "sum"}),
     ("product, 0.5 / 0.5", {"fusion": "product"}),
     ("product, 0.8 / 0.2", {"fusion": "product", "w_colour": 0.8, "w_flow": 0.2}),
 )
+"""Likelihood variants of the ``filter`` section; unnamed settings are `LikelihoodConfig`'s
+defaults (Gaussian form, colour lambda 0.1, flow lambda 0.0025, product fusion, occlusion
+weights) and weights 0.5 / 0.5."""
 
 
-def section_filter(clip: Clip, budget: int, length: int) -> None:
+def section_filter(clip: Clip, budget: int, length: int, only: str | None = None) -> None:
     count = clip.trajectories.groupby("frame").size().reindex(range(len(clip.frames)), fill_value=0)
     full = np.flatnonzero(count.to_numpy() == count.max())
     starts = [
@@ -546,6 +546,8 @@ def section_filter(clip: Clip, budget: int, length: int) -> None:
     )
     rows = []
     for label, params in FILTER_VARIANTS:
+        if only is not None and only not in label:
+            continue
         for use_mask in (False, True):
             runs = [
                 run_filters(clip, f, length, budget, use_mask=use_mask, **params) for f in starts
@@ -575,6 +577,7 @@ def main() -> None:
     p.add_argument("--frames", type=int, default=12, help="frames to use from the dataset")
     p.add_argument("--budgets", type=int, nargs="+", default=[500, 1000])
     p.add_argument("--length", type=int, default=40, help="frames per filter run (filter)")
+    p.add_argument("--only", help="run the filter variants whose label contains this text")
     p.add_argument(
         "--wait-quiet",
         type=float,
@@ -594,7 +597,7 @@ def main() -> None:
         "flow": lambda: section_flow(clip),
         "occlusion": lambda: section_occlusion(clip),
         "colour": lambda: section_colour(clip),
-        "filter": lambda: section_filter(clip, args.budgets[0], args.length),
+        "filter": lambda: section_filter(clip, args.budgets[0], args.length, args.only),
         "speed": lambda: section_speed(clip, args.budgets),
     }
     for name in sections:

@@ -100,10 +100,10 @@ class LikelihoodConfig:
     lower clip of distances in the ``paper_log`` form.
     """
 
-    colour_lambda: float = 0.02
+    colour_lambda: float = 0.1
     flow_lambda: float = 0.0025
     form: Form = "gaussian"
-    fusion: Fusion = "sum"
+    fusion: Fusion = "product"
     occlusion_weighting: bool = True
     min_distance: float = 1e-3
 
