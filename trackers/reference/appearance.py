@@ -58,18 +58,29 @@ EXCLUDED = 255
 class HistogramConfig:
     """H-S histogram layout.
 
-    ``h_bins`` x ``s_bins`` bins (at most 255 in all) over hue [0, 180) and
-    saturation [0, 256) (OpenCV's HSV ranges). Pixels with saturation below
-    ``min_saturation`` or value below ``min_value`` (0-255) are not counted.
-    ``scale``: the integral histogram is built on the image subsampled by
-    this factor in (0, 1] (cell ``(c, r)`` is centred on full-resolution pixel
-    ``((c + 0.5) / scale - 0.5, (r + 0.5) / scale - 0.5)``).
+    ``h_bins`` x ``s_bins`` bins (fewer than 254 in all) over hue [0, 180)
+    and saturation [0, 256) (OpenCV's HSV ranges). Pixels with saturation
+    below ``min_saturation`` or value below ``min_value`` (0-255) are not
+    counted. ``scale``: the image is binned on a grid subsampled by this
+    factor in (0, 1] (cell ``(c, r)`` is centred on full-resolution pixel
+    ``((c + 0.5) / scale - 0.5, (r + 0.5) / scale - 0.5)``); 0.25 suits
+    640x480 (0.5 gives a 320x240 image the same cells per person).
+
     ``background_bin``: with a foreground mask, count background pixels in
     one extra bin (True) instead of leaving them out (False). Left out, a
-    region that holds a sliver of the target has the target's histogram and
+    region holding a sliver of the target has the target's histogram and
     matches as well as one centred on it; counted, the share of background
     tells them apart, while the background's colours (which change as the
-    target moves) still do not enter the comparison.
+    target moves) still stay out of the comparison. On ``paper-five-targets``
+    the two measured alike (``benchmarks/reference_modules.py --section
+    colour``, 320x240: median error of the likelihood's peak 0.169 m with the
+    bin, 0.158 m without; 60 cases).
+
+    ``parts``: the region is cut into this many horizontal bands of equal
+    height, each with its own histogram (1: the paper's single histogram
+    per view; 2, the default: upper and lower body, which tells a red shirt
+    over blue trousers from the reverse). Same benchmark: median error of the
+    peak 0.190 m with 1 part, 0.154 m with 2 (no mask).
     """
 
     h_bins: int = 10

@@ -25,18 +25,32 @@ fraction from the occlusion test, §3.1.3: occluded views weigh less), or by
 1 for every view in frame when ``occlusion_weighting`` is off.
 
 **Eq. 6 and 8.** The paper writes ``P ∝ exp(-Σ_M log(B²/λ))`` and calls it a
-Gaussian model of the residual. As written it is ``Π_M λ / B²``, a power
-law that diverges as ``B -> 0`` and does not depend on λ's scale in the
-ranking of hypotheses; a Gaussian in the distance is ``exp(-Σ_M B²/λ)``
-(Pérez et al. 2002, whose histogram likelihood this is). ``form="gaussian"``
-(the default) uses the Gaussian reading; ``form="paper_log"`` evaluates the
-formula as printed, with distances clipped below at ``min_distance``.
+Gaussian model of the residual. As printed it is ``Π_M λ / B²``, a power
+law that diverges as ``B -> 0`` and whose ranking of hypotheses does not
+depend on λ; a Gaussian in the distance is ``exp(-Σ_M B²/λ)`` (Pérez et al.
+2002, whose histogram likelihood this is). ``form="gaussian"`` (the default)
+is that reading; ``form="paper_log"`` evaluates the formula as printed, with
+distances clipped below at ``min_distance``.
 
-**Eq. 9.** The global likelihood is ``W_col P_col + W_flow P_flow``
-(``fusion="sum"``, evaluated in log space); ``fusion="product"`` is the
-alternative log-linear fusion ``P_col^W_col P_flow^W_flow``. Either modality
-is switched off by giving it weight 0, and the flow is left out whenever no
-motion field is available (the first frame, or the flow method ``none``).
+**Eq. 9.** The global likelihood is printed as ``W_col P_col + W_flow P_flow``
+(``fusion="sum"``, evaluated in log space), a mixture: a hypothesis that
+either cue explains scores well. The flow cue compares motions, which are
+alike for every hypothesis on the same moving person, so in the sum it
+lifts them all and washes out the colour cue's localisation. Independent
+cues multiply (``fusion="product"``, ``P_col^W_col P_flow^W_flow``, the
+default). Either modality is switched off by giving it weight 0, and the
+flow is left out whenever no motion field exists (the first frame, or the
+flow method ``none``).
+
+Measured with ``benchmarks/reference_modules.py --section filter``
+(``paper-five-targets`` 320x240, filters started on the ground truth at 3
+frames, 40 frames each, 500 particles, foreground masks from the plates;
+mean x-y error): colour with the Gaussian form 0.157 m at λ 0.1 (0.175 m at
+0.02, 0.167 m at 0.2), the printed Eq. 6 0.140 m; without occlusion weights
+0.221 m; flow alone 0.294 m; Eq. 9's sum at 0.5 / 0.5 0.270 m against the
+product's 0.206 m (0.182 m at 0.8 / 0.2). The printed Eq. 6 tracked a little
+better here, most in one of the three runs (0.047 against 0.089 m); it is
+one parameter away.
 """
 
 from __future__ import annotations
@@ -90,14 +104,15 @@ FUSIONS: tuple[str, ...] = ("sum", "product")
 class LikelihoodConfig:
     """Parameters of Eq. 6, 8 and 9.
 
-    ``colour_lambda``: λ of Eq. 6, in units of ``B²`` (the default 0.02 makes
-    a hypothesis with ``B = 0.2`` in one view e^-2 as likely as a perfect
-    match). ``flow_lambda``: λ of Eq. 8, in units of ``F²`` (0.0025: a motion
+    ``colour_lambda``: λ of Eq. 6, in units of ``B²`` (the default 0.1 makes
+    a hypothesis with ``B = 0.4`` in one view e^-1.6 as likely as a perfect
+    match; measured best of 0.02, 0.1, 0.2, see the module docstring).
+    ``flow_lambda``: λ of Eq. 8, in units of ``F²`` (0.0025: a motion
     mismatch of 5% of the box height in one view costs e^-1). ``form``:
-    ``gaussian`` or ``paper_log`` (see the module docstring). ``fusion``:
-    ``sum`` (Eq. 9) or ``product``. ``occlusion_weighting``: weigh views by
-    their visible fraction (True) or equally (False). ``min_distance``:
-    lower clip of distances in the ``paper_log`` form.
+    ``gaussian`` or ``paper_log``. ``fusion``: ``product`` or ``sum`` (Eq. 9
+    as printed). ``occlusion_weighting``: weigh views by their visible
+    fraction (True) or equally (False). ``min_distance``: lower clip of
+    distances in the ``paper_log`` form.
     """
 
     colour_lambda: float = 0.1
