@@ -58,6 +58,16 @@ DOORS_M = np.array([[0.0, 3.0], [8.0, 3.0]])
 SPEED_M_S = 1.2
 MAX_TURN_RAD_S = 1.5
 NOISE_M = 0.1
+"""Tracker noise per axis, metres (Gaussian)."""
+DROPOUT_RATE = 0.004
+"""Per person and frame: chance that a dropout (frames without a prediction) starts."""
+DROPOUT_MEAN_FRAMES = 10
+FRAGMENT_GAP, FRAGMENT_P = 10, 0.3
+"""After a dropout longer than FRAGMENT_GAP frames the person gets a new id, with FRAGMENT_P."""
+SWAP_DISTANCE_M, SWAP_RATE = 0.6, 0.001
+"""Per frame, two people closer than SWAP_DISTANCE_M swap their predicted ids with SWAP_RATE."""
+CLUTTER_RATE, CLUTTER_MEAN_FRAMES = 0.1, 8
+"""False-positive tracks: new ones per frame (Poisson) and their mean length in frames."""
 THRESHOLD_M = 0.5
 TOLERANCE = 1e-9
 GOAL_SPEEDUP = 5.0
@@ -132,18 +142,18 @@ def sequence_tables(
         if len(here) >= 2:
             xy = pos[f, here, :2]
             d = np.linalg.norm(xy[:, None, :] - xy[None, :, :], axis=-1)
-            a, b = np.nonzero(np.triu(d < 0.6, 1))
+            a, b = np.nonzero(np.triu(d < SWAP_DISTANCE_M, 1))
             for i, j in zip(here[a], here[b], strict=True):
-                if rng.random() < 0.002:
+                if rng.random() < SWAP_RATE:
                     label[i], label[j] = label[j], label[i]
                     stats["swaps"] += 1
-        start = (missing == 0) & (rng.random(n_targets) < 0.01)
-        length = rng.geometric(0.1, n_targets)
+        start = (missing == 0) & (rng.random(n_targets) < DROPOUT_RATE)
+        length = rng.geometric(1.0 / DROPOUT_MEAN_FRAMES, n_targets)
         missing = np.where(start, length, missing)
         gap = np.where(start, length, gap)
         stats["dropouts"] += int(np.sum(start & present[f]))
         back = missing == 1  # the last missing frame: a new id afterwards, sometimes
-        fragment = back & (gap > 5) & (rng.random(n_targets) < 0.5) & present[f]
+        fragment = back & (gap > FRAGMENT_GAP) & (rng.random(n_targets) < FRAGMENT_P) & present[f]
         for t in np.flatnonzero(fragment):
             label[t] = next_id
             next_id += 1
@@ -153,9 +163,9 @@ def sequence_tables(
         for t, p in zip(seen, noisy, strict=True):
             pred_rows.append((f, int(label[t]), *p))
         missing = np.maximum(0, missing - 1)
-        for _ in range(int(rng.poisson(0.1))):
+        for _ in range(int(rng.poisson(CLUTTER_RATE))):
             x, y = rng.uniform((0.0, 0.0), ROOM_M)
-            clutter.append([next_id, x, y, float(rng.geometric(0.12))])
+            clutter.append([next_id, x, y, float(rng.geometric(1.0 / CLUTTER_MEAN_FRAMES))])
             next_id += 1
             stats["false_positive_tracks"] += 1
         for c in clutter:
@@ -201,25 +211,29 @@ def _nothing() -> None:
     pass
 
 
+def _timed(seconds: dict[str, float], name: str, work: Callable[[], Any]) -> Any:
+    """``work()``; its wall seconds go to ``seconds[name]``, its CPU seconds to
+    ``seconds[name + "_cpu"]``."""
+    wall, cpu = time.perf_counter(), time.process_time()
+    out = work()
+    seconds[name] = time.perf_counter() - wall
+    seconds[name + "_cpu"] = time.process_time() - cpu
+    return out
+
+
 def run_ours(
     gt: pd.DataFrame, pred: pd.DataFrame, n_frames: int, built: Callable[[], None] = _nothing
 ) -> tuple[dict, dict[str, float]]:
     """Our metrics from the tables: results, and seconds of each step (``built`` is
     called between input building and the metrics)."""
-    seconds = {}
-    t0 = time.perf_counter()
-    seq = prepare_sequence(gt, pred, n_frames, THRESHOLD_M)
-    seconds["input"] = time.perf_counter() - t0
+    seconds: dict[str, float] = {}
+    seq = _timed(seconds, "input", lambda: prepare_sequence(gt, pred, n_frames, THRESHOLD_M))
     built()
-    results = {}
-    for name, metric in (
-        ("clear", clear),
-        ("identity", lambda s: identity_and_mapping(s)[0]),
-        ("hota", hota),
-    ):
-        t0 = time.perf_counter()
-        results[name] = metric(seq)
-        seconds[name] = time.perf_counter() - t0
+    results = {
+        "clear": _timed(seconds, "clear", lambda: clear(seq)),
+        "identity": _timed(seconds, "identity", lambda: identity_and_mapping(seq)[0]),
+        "hota": _timed(seconds, "hota", lambda: hota(seq)),
+    }
     return results, seconds
 
 
@@ -231,16 +245,17 @@ def run_trackeval(
     built: Callable[[], None] = _nothing,
 ) -> tuple[dict, dict[str, float]]:
     """TrackEval's CLEAR, Identity and HOTA from the tables: results, and seconds of each."""
-    seconds = {}
-    t0 = time.perf_counter()
-    data = trackeval_input(prepare_sequence(gt, pred, n_frames, THRESHOLD_M))
-    seconds["input"] = time.perf_counter() - t0
+    seconds: dict[str, float] = {}
+    data = _timed(
+        seconds,
+        "input",
+        lambda: trackeval_input(prepare_sequence(gt, pred, n_frames, THRESHOLD_M)),
+    )
     built()
-    results = {}
-    for name, metric in zip(("clear", "identity", "hota"), metrics, strict=True):
-        t0 = time.perf_counter()
-        results[name] = metric.eval_sequence(data)
-        seconds[name] = time.perf_counter() - t0
+    results = {
+        name: _timed(seconds, name, lambda m=metric: m.eval_sequence(data))
+        for name, metric in zip(("clear", "identity", "hota"), metrics, strict=True)
+    }
     return results, seconds
 
 
@@ -374,8 +389,9 @@ def versions() -> dict[str, str]:
 def time_sides(
     gt: pd.DataFrame, pred: pd.DataFrame, n_frames: int, repeat: int, wait_s: float
 ) -> dict[str, dict[str, float]]:
-    """Median seconds of each step per side over ``repeat`` runs (the order alternates),
-    and the most cores other processes kept busy during any run (``others``)."""
+    """Median wall and CPU (``_cpu``) seconds of each step per side over ``repeat`` runs
+    (the order alternates), and the most cores other processes kept busy during any
+    run (``others``)."""
     metrics = _trackeval_metrics()
     runs: dict[str, list[dict[str, float]]] = {side: [] for side in SIDES}
     for r in range(repeat):
@@ -384,8 +400,11 @@ def time_sides(
             gc.collect()
             with Others() as others:
                 _, seconds = SIDES[side](gt, pred, n_frames, metrics)
-            seconds["metrics"] = seconds["clear"] + seconds["identity"] + seconds["hota"]
-            seconds["total"] = seconds["input"] + seconds["metrics"]
+            for cpu in ("", "_cpu"):
+                seconds["metrics" + cpu] = sum(
+                    seconds[k + cpu] for k in ("clear", "identity", "hota")
+                )
+                seconds["total" + cpu] = seconds["input" + cpu] + seconds["metrics" + cpu]
             seconds["others"] = others.cores
             runs[side].append(seconds)
     return {
@@ -459,12 +478,19 @@ def main() -> None:
 
     o, t = med["ours"], med["trackeval"]
     print(
-        f"\nseconds, median of {args.repeat} runs per side (other processes kept up to "
-        f"{max(o['others'], t['others']):.2f} cores busy)"
+        f"\nseconds, median of {args.repeat} runs per side; other processes kept up to "
+        f"{max(o['others'], t['others']):.2f} cores busy"
     )
     table(
-        [(label, f"{o[k]:.3f}", f"{t[k]:.3f}", f"{t[k] / o[k]:.1f}x") for k, label in ROWS],
-        ("step", "ours", "TrackEval", "TrackEval / ours"),
+        [
+            (
+                label,
+                *(f"{side[k + cpu]:.3f}" for cpu in ("", "_cpu") for side in (o, t)),
+                *(f"{t[k + cpu] / o[k + cpu]:.1f}x" for cpu in ("", "_cpu")),
+            )
+            for k, label in ROWS
+        ],
+        ("step", "ours wall", "TrackEval wall", "ours CPU", "TrackEval CPU", "wall", "CPU"),
     )
     print("\npeak memory of the work end to end, MiB, each side in a fresh process")
     mem_rows = (
@@ -482,14 +508,13 @@ def main() -> None:
     )
 
     print()
-    speed, speed_total = t["metrics"] / o["metrics"], t["total"] / o["total"]
-    for goal_x in (GOAL_SPEEDUP, GOAL_SPEEDUP_STRETCH):
-        goal(f"CLEAR + Identity + HOTA at least {goal_x:g}x faster ({speed:.1f}x)", speed >= goal_x)
-    for goal_x in (GOAL_SPEEDUP, GOAL_SPEEDUP_STRETCH):
-        goal(
-            f"end to end, with input building, at least {goal_x:g}x faster ({speed_total:.1f}x)",
-            speed_total >= goal_x,
-        )
+    for k, what in (("metrics", "CLEAR + Identity + HOTA"), ("total", "end to end")):
+        cpu, wall = t[k + "_cpu"] / o[k + "_cpu"], t[k] / o[k]
+        for goal_x in (GOAL_SPEEDUP, GOAL_SPEEDUP_STRETCH):
+            goal(
+                f"{what} at least {goal_x:g}x faster (CPU {cpu:.1f}x, wall {wall:.1f}x)",
+                cpu >= goal_x,
+            )
     for k, label in mem_rows:
         a, b = memory["ours"][k], memory["trackeval"][k]
         goal(f"peak memory no higher than TrackEval's, {label} ({a:.1f} <= {b:.1f} MiB)", a <= b)

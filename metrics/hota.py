@@ -75,6 +75,46 @@ def _empty(tp_fn_fp: tuple[float, float, float]) -> HotaResult:
     return HotaResult(tp, fn, fp, zero, zero.copy(), zero.copy(), np.ones(n))
 
 
+def _alignment(seq: SequenceData) -> np.ndarray:
+    """Global alignment score of every (ground-truth id, predicted id), (ng * nk,), from
+    the flat pairs: each pair's soft overlap in its frame, sim / (column sum + row sum
+    - sim), summed over frames, as a Jaccard index over the ids' frame counts."""
+    ng, nk = seq.num_gt_ids, seq.num_tracker_ids
+    p = seq.pairs
+    sim = p.similarity
+    row_sum = np.bincount(p.gt_row, sim, minlength=len(p.gt_id))
+    col_sum = np.bincount(p.tracker_row, sim, minlength=len(p.tracker_id))
+    denom = col_sum[p.tracker_row] + row_sum[p.gt_row] - sim
+    del row_sum, col_sum
+    ok = denom > _EPS
+    soft = np.zeros_like(sim)
+    soft[ok] = sim[ok] / denom[ok]
+    del denom, ok
+    cell = p.gt_id[p.gt_row] * nk + p.tracker_id[p.tracker_row]
+    overlap = np.bincount(cell, soft, minlength=ng * nk)
+    gt_len = np.bincount(p.gt_id, minlength=ng).astype(np.float64)
+    tr_len = np.bincount(p.tracker_id, minlength=nk).astype(np.float64)
+    return overlap / (np.repeat(gt_len, nk) + np.tile(tr_len, ng) - overlap)
+
+
+def _alignment_per_frame(seq: SequenceData) -> np.ndarray:
+    """`_alignment` (ng, nk) frame by frame, with TrackEval's arithmetic to the last bit
+    (its row sums add in another order than the flat ones): what ties are broken on."""
+    ng, nk = seq.num_gt_ids, seq.num_tracker_ids
+    overlap = np.zeros((ng, nk))
+    gt_len = np.zeros((ng, 1))
+    tr_len = np.zeros((1, nk))
+    for g, k, sim in zip(seq.gt_ids, seq.tracker_ids, seq.similarity, strict=True):
+        denom = sim.sum(0)[None, :] + sim.sum(1)[:, None] - sim
+        soft = np.zeros_like(sim)
+        ok = denom > _EPS
+        soft[ok] = sim[ok] / denom[ok]
+        overlap[g[:, None], k[None, :]] += soft
+        gt_len[g] += 1
+        tr_len[0, k] += 1
+    return overlap / (gt_len + tr_len - overlap)
+
+
 def hota(seq: SequenceData) -> HotaResult:
     """HOTA arrays of one sequence."""
     n_gt, n_tr = seq.num_gt_dets, seq.num_tracker_dets
@@ -85,31 +125,19 @@ def hota(seq: SequenceData) -> HotaResult:
     ng, nk = seq.num_gt_ids, seq.num_tracker_ids
     p = seq.pairs
     sim = p.similarity
-    # Soft overlap of every pair in its frame: sim / (column sum + row sum - sim).
-    row_sum = np.bincount(p.gt_row, sim, minlength=n_gt)
-    col_sum = np.bincount(p.tracker_row, sim, minlength=n_tr)
-    denom = col_sum[p.tracker_row] + row_sum[p.gt_row] - sim
-    del row_sum, col_sum
-    ok = denom > _EPS
-    soft = np.zeros_like(sim)
-    soft[ok] = sim[ok] / denom[ok]
-    del denom, ok
-    cell = p.gt_id[p.gt_row] * nk + p.tracker_id[p.tracker_row]
-    overlap = np.bincount(cell, soft, minlength=ng * nk)
-    del soft
     gt_len = np.bincount(p.gt_id, minlength=ng).astype(np.float64)
     tr_len = np.bincount(p.tracker_id, minlength=nk).astype(np.float64)
-    alignment = overlap / (np.repeat(gt_len, nk) + np.tile(tr_len, ng) - overlap)
-    # Per frame, the Hungarian matching on alignment * similarity; frames with a
-    # tie or a large cluster of people are solved as TrackEval does.
-    weight = alignment[cell] * sim
-    del cell
-    found = match_frames(p.gt_row, p.tracker_row, weight, p.gt_frame, n_tr)
+    alignment = _alignment(seq)
+    # Per frame, the Hungarian matching on alignment * similarity. Frames with a large
+    # cluster of people or a tie are solved as TrackEval solves them; where a tie is
+    # broken, on TrackEval's own alignment scores, bit for bit.
+    weight = alignment[p.gt_id[p.gt_row] * nk + p.tracker_id[p.tracker_row]] * sim
+    found = match_frames(p.gt_row, p.tracker_row, weight, p.gt_frame)
     del weight
     chosen = found.pairs
     m_sim = [sim[chosen]]
     m_cell = [p.gt_id[p.gt_row[chosen]] * nk + p.tracker_id[p.tracker_row[chosen]]]
-    table = alignment.reshape(ng, nk)
+    table = _alignment_per_frame(seq) if found.tied else alignment.reshape(ng, nk)
     for t in found.frames:
         g, k, frame_sim = seq.gt_ids[t], seq.tracker_ids[t], seq.similarity[t]
         rows, cols = linear_sum_assignment(-(table[g[:, None], k[None, :]] * frame_sim))

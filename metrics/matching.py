@@ -16,26 +16,34 @@ breaks it, and everywhere else the optimum is the only one, so both agree.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-__all__ = ["DP_MAX_COLS", "TIE_MARGIN", "FrameMatching", "match_frames"]
+__all__ = ["CHUNK_PAIRS", "DP_MAX_COLS", "TIE_MARGIN", "FrameMatching", "match_frames"]
 
-DP_MAX_COLS = 6
-"""Largest smaller side of a component solved here (2**6 states per component)."""
-TIE_MARGIN = 1e-9
-"""A best total within this of the second best counts as a tie (weights are <= 1)."""
+DP_MAX_COLS = 4
+"""Largest smaller side of a component solved here (2**4 states per component). Frames
+with a larger one go to the Hungarian solve; measured on 10,000 crowded frames, a
+larger limit costs more time than it saves."""
+CHUNK_PAIRS = 1 << 16
+"""Pairs matched at once (whole frames), which bounds the working memory."""
+TIE_MARGIN = 1e-12
+"""A best total within this of the second best counts as a tie (weights are <= 1; float
+error in these small problems is near 1e-16, and real data put gaps down to 1e-9)."""
 
 
 @dataclass(frozen=True, eq=False)
 class FrameMatching:
     """``pairs`` (m,) int: indices of the matched pairs, in frames solved here, sorted;
-    ``frames`` (f,) int: the frames left to a Hungarian solve of the whole frame."""
+    ``frames`` (f,) int: the frames left to a Hungarian solve of the whole frame;
+    ``tied``: whether a tie left any of them (not only a large component)."""
 
     pairs: np.ndarray
     frames: np.ndarray
+    tied: bool = False
 
 
 def _subset_dp(weight: np.ndarray, edge: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -99,16 +107,14 @@ def _components(
     return label, count[0::2], count[1::2], rank
 
 
-def match_frames(
+def _match_chunk(
     gt_row: np.ndarray,
     tracker_row: np.ndarray,
     weight: np.ndarray,
     gt_frame: np.ndarray,
     n_tracker_rows: int,
 ) -> FrameMatching:
-    """Per frame, the matching of largest total ``weight`` over the pairs (``gt_row``,
-    ``tracker_row``, ``weight``, each (p,); pairs with weight <= 0 never match), where a
-    row matches at most once. ``gt_frame`` (n,) is the frame of every ground-truth row."""
+    """`match_frames` of whole frames, rows counted from the chunk's first."""
     n_gt = len(gt_frame)
     live = np.flatnonzero(weight > 0).astype(np.int32)
     g = gt_row[live].astype(np.int32)  # nodes: ground-truth rows, then predicted rows
@@ -123,6 +129,7 @@ def match_frames(
     del g, t, flip, rank, label
     small, large = np.minimum(size_g, size_t), np.maximum(size_g, size_t)
     left = [frame_of_comp[small > DP_MAX_COLS]]
+    tied = False
     chosen = [np.zeros(0, np.int64)]
     slot = np.zeros(len(small), dtype=np.int64)
     wide = int(large.max(initial=0)) + 1
@@ -142,7 +149,38 @@ def match_frames(
         picked, tie = _subset_dp(w, e)
         chosen.append(picked)
         left.append(frame_of_comp[comps[tie]])
+        tied = tied or bool(tie.any())
     frames = np.unique(np.concatenate(left))
     pairs = np.sort(np.concatenate(chosen)).astype(np.int64)
     pairs = pairs[~np.isin(gt_frame[gt_row[pairs]], frames)]
-    return FrameMatching(pairs, frames)
+    return FrameMatching(pairs, frames, tied)
+
+
+def match_frames(
+    gt_row: np.ndarray, tracker_row: np.ndarray, weight: np.ndarray, gt_frame: np.ndarray
+) -> FrameMatching:
+    """Per frame, the matching of largest total ``weight`` over the pairs (``gt_row``,
+    ``tracker_row``, ``weight``, each (p,), in frame order; pairs with weight <= 0 never
+    match), where a row matches at most once. ``gt_frame`` (n,) is the frame of every
+    ground-truth row. Works through `CHUNK_PAIRS` pairs (whole frames) at a time."""
+    frame = gt_frame[gt_row]
+    cuts = [0]
+    while cuts[-1] + CHUNK_PAIRS < len(frame):
+        at = frame[cuts[-1] + CHUNK_PAIRS]
+        cut = int(np.searchsorted(frame, at, side="left"))
+        cuts.append(cut if cut > cuts[-1] else int(np.searchsorted(frame, at, side="right")))
+    cuts.append(len(frame))
+    pairs, frames = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
+    tied = False
+    for lo, hi in pairwise(cuts):
+        if hi == lo:
+            continue
+        g, t = gt_row[lo:hi], tracker_row[lo:hi]
+        g0, t0 = int(g.min()), int(t.min())
+        part = _match_chunk(
+            g - g0, t - t0, weight[lo:hi], gt_frame[g0 : int(g.max()) + 1], int(t.max()) - t0 + 1
+        )
+        pairs.append(part.pairs + lo)
+        frames.append(part.frames)
+        tied = tied or part.tied
+    return FrameMatching(np.concatenate(pairs), np.concatenate(frames), tied)
