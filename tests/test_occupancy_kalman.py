@@ -17,6 +17,10 @@ from mhbench.trackers.occupancy_kalman import OccupancyKalmanTracker
 
 FPS = 15.0
 AREA = ((-2.0, -2.0), (2.0, -2.0), (2.0, 2.0), (-2.0, 2.0))
+SOLID = {"explain_scale": 1.6}
+"""The synthetic people are solid boxes, fuller than a rendered person: a detection explains
+a box as wide as theirs (the default, tuned on renders, leaves slivers of two people crossing
+0.6 m apart that pass as a third)."""
 
 
 def crossing(n_frames: int = 45) -> np.ndarray:
@@ -65,13 +69,13 @@ def test_it_is_registered_like_any_plugin() -> None:
 
 def test_it_passes_the_conformance_kit() -> None:
     scene, frames, _ = synthetic(crossing(12))
-    check_tracker(OccupancyKalmanTracker, scene, frames)
+    check_tracker(lambda: OccupancyKalmanTracker(**SOLID), scene, frames)
 
 
 def test_two_crossing_people_keep_their_ids() -> None:
     paths = crossing()
     scene, frames, _ = synthetic(paths)
-    tracker = OccupancyKalmanTracker()
+    tracker = OccupancyKalmanTracker(**SOLID)
     out = _run(tracker, scene, frames)
     assert all(len(o) == 0 for o in out[:2])  # confirmed after n_init = 3 hits
     ids_of = {}
@@ -90,7 +94,7 @@ def test_without_plates_it_learns_the_background_from_the_first_frames() -> None
     empty = np.full((20, 2, 2), 9.0)  # people far outside every view for 20 frames
     paths = np.concatenate([empty, crossing(25)])
     scene, frames, _ = synthetic(paths, plates=False)
-    out = _run(OccupancyKalmanTracker(n_median_frames=10), scene, frames)
+    out = _run(OccupancyKalmanTracker(n_median_frames=10, **SOLID), scene, frames)
     assert all(o == [] for o in out[:20])
     assert [len(o) for o in out[-10:]] == [2] * 10
 
@@ -99,7 +103,7 @@ def test_a_target_that_leaves_is_dropped_after_max_misses() -> None:
     paths = crossing(30)
     paths[15:, 1] = 9.0  # the second person vanishes at frame 15
     scene, frames, _ = synthetic(paths)
-    out = _run(OccupancyKalmanTracker(max_misses=4), scene, frames)
+    out = _run(OccupancyKalmanTracker(max_misses=4, **SOLID), scene, frames)
     assert [len(o) for o in out[14:22]] == [2, 2, 2, 2, 2, 1, 1, 1]  # coasts 4 frames, then gone
 
 

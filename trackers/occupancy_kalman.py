@@ -83,7 +83,7 @@ class OccupancyKalmanTracker(Tracker):
         occupancy_threshold: float = 0.25,
         min_cameras: int = 2,
         min_separation_m: float = 0.5,
-        explain_scale: float = 1.6,
+        explain_scale: float = 1.4,
         min_free: float = 0.4,
         gate_m: float = 0.6,
         n_init: int = 3,

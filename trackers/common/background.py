@@ -74,11 +74,25 @@ class ForegroundParams:
             raise UserInputError(f"foreground: blur_px must be odd, got {self.blur_px}")
 
 
-def _smooth(image: np.ndarray, blur_px: int) -> NDArray[np.float32]:
+_Planes = tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.float32]]
+
+
+def _planes(image: np.ndarray, blur_px: int) -> _Planes:
+    """The three colour planes of a BGR image as float32, Gaussian-smoothed."""
     import cv2
 
     out = image.astype(np.float32)
-    return cv2.GaussianBlur(out, (blur_px, blur_px), 0) if blur_px > 1 else out
+    if blur_px > 1:
+        out = cv2.GaussianBlur(out, (blur_px, blur_px), 0)
+    b, g, r = cv2.split(out)
+    return b, g, r
+
+
+def _reference(image: np.ndarray, blur_px: int) -> tuple[_Planes, NDArray[np.float32]]:
+    """A reference's planes and ``E.E`` per pixel, floored at 1 (a black reference: the
+    ratios mean nothing there and ``min_difference`` decides)."""
+    e = _planes(image, blur_px)
+    return e, np.maximum(e[0] * e[0] + e[1] * e[1] + e[2] * e[2], 1.0)
 
 
 def _morph(mask: np.ndarray, op: int, size: int) -> np.ndarray:
@@ -99,23 +113,15 @@ def _check_image(image: np.ndarray, what: str) -> np.ndarray:
     return a
 
 
-def _compare(
-    image: NDArray[np.float32],
-    ref: NDArray[np.float32],
-    ref_sq: NDArray[np.float32],
-    p: ForegroundParams,
-) -> np.ndarray:
-    """Foreground (H, W) uint8 0/1 of smoothed ``image`` against smoothed ``ref``; ``ref_sq`` = E.E."""
+def _compare(i: _Planes, e: _Planes, ee: NDArray[np.float32], p: ForegroundParams) -> np.ndarray:
+    """Foreground (H, W) uint8 0/1 of image planes ``i`` against reference planes ``e``."""
     import cv2
 
-    diff = image - ref
-    dist_sq = (diff * diff).sum(axis=2)
-    dot = (image * ref).sum(axis=2)
-    ee = np.maximum(
-        ref_sq, 1.0
-    )  # a black reference: the ratios are meaningless, min_difference rules
+    dot = i[0] * e[0] + i[1] * e[1] + i[2] * e[2]
+    ii = i[0] * i[0] + i[1] * i[1] + i[2] * i[2]
     alpha = dot / ee
-    chroma_sq = np.maximum((image * image).sum(axis=2) / ee - alpha * alpha, 0.0)
+    chroma_sq = ii / ee - alpha * alpha  # |I - alpha E|^2 / |E|^2
+    dist_sq = ii - 2.0 * dot + ee  # |I - E|^2 (ee floored at 1: off by < 1 where E is black)
     changed = (chroma_sq > p.chroma**2) | (alpha < p.dark_ratio) | (alpha > p.bright_ratio)
     mask = (changed & (dist_sq > p.min_difference**2)).astype(np.uint8)
     mask = _morph(mask, cv2.MORPH_OPEN, p.open_px)
@@ -136,8 +142,7 @@ def foreground_mask(
         raise UserInputError(
             f"foreground: image {image.shape} and background {background.shape} differ in size"
         )
-    ref = _smooth(background, p.blur_px)
-    return _compare(_smooth(image, p.blur_px), ref, (ref * ref).sum(axis=2), p)
+    return _compare(_planes(image, p.blur_px), *_reference(background, p.blur_px), p)
 
 
 class BackgroundModel:
@@ -166,9 +171,9 @@ class BackgroundModel:
         self._states = sorted(plates)
         self._plates = [_check_image(plates[s], f"background plate {s!r}") for s in self._states]
         self._plate_means = np.array([float(p.mean()) for p in self._plates])
-        self._refs: dict[int, tuple[NDArray[np.float32], NDArray[np.float32]]] = {}
+        self._refs: dict[int, tuple[_Planes, NDArray[np.float32]]] = {}
         self._history: list[np.ndarray] | None = []
-        self._median: tuple[NDArray[np.float32], NDArray[np.float32]] | None = None
+        self._median: tuple[_Planes, NDArray[np.float32]] | None = None
 
     @property
     def has_plates(self) -> bool:
@@ -184,18 +189,16 @@ class BackgroundModel:
     def _nearest_plate(self, image: np.ndarray) -> int:
         return int(np.argmin(np.abs(self._plate_means - float(image.mean()))))
 
-    def _reference(self, image: np.ndarray) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+    def _reference_for(self, image: np.ndarray) -> tuple[_Planes, NDArray[np.float32]]:
         if self._plates:
             i = self._nearest_plate(image)
             if i not in self._refs:
-                ref = _smooth(self._plates[i], self.params.blur_px)
-                self._refs[i] = (ref, (ref * ref).sum(axis=2))
+                self._refs[i] = _reference(self._plates[i], self.params.blur_px)
             return self._refs[i]
         if self._history is not None:  # still learning
             self._history.append(image.copy())
             med = np.median(np.stack(self._history), axis=0).round().astype(np.uint8)
-            ref = _smooth(med, self.params.blur_px)
-            self._median = (ref, (ref * ref).sum(axis=2))
+            self._median = _reference(med, self.params.blur_px)
             if len(self._history) == self.n_median_frames:
                 self._history = None  # frozen from now on
         assert self._median is not None
@@ -208,5 +211,5 @@ class BackgroundModel:
             raise UserInputError(
                 f"background: frame {image.shape} and plate {self._plates[0].shape} differ in size"
             )
-        ref, ref_sq = self._reference(image)
-        return _compare(_smooth(image, self.params.blur_px), ref, ref_sq, self.params)
+        e, ee = self._reference_for(image)
+        return _compare(_planes(image, self.params.blur_px), e, ee, self.params)
