@@ -35,6 +35,12 @@ Sections (``--section all`` runs every one):
                 for likelihood variants (colour, flow, Eq. 9 sum, product
                 fusion, the printed Eq. 6, no occlusion weights), with and
                 without foreground masks: mean x-y error, metres.
+``tracker``     the whole `ReferenceTracker` through the harness:
+                MOTA, IDF1, ID switches, RMSE in x and y, median ms per frame;
+                with ``--ablations`` once per ablation (no flow, no occlusion
+                test, frozen references, one histogram, no foreground, the
+                printed Eq. 6 and Eq. 9). ``--tracker-params`` sets
+                parameters (e.g. ``{"histogram_scale": 0.5}`` at 320x240).
 ``speed``       one frame of the modules for 4 cameras and 5 targets:
                 pre-processing (HSV + default flow), cues (integral
                 histograms + motion integrals), occlusion test, likelihood
@@ -50,6 +56,7 @@ only verdicts are "goal met: yes/no" lines; nothing here asserts.
 from __future__ import annotations
 
 import argparse
+import json
 import statistics
 import sys
 import time
@@ -62,7 +69,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from generate import Others, goal, machine, table, trimmed, wait_quiet
 
-SECTIONS = ("flow", "occlusion", "colour", "filter", "speed")
+SECTIONS = ("flow", "occlusion", "colour", "filter", "speed", "tracker")
 SIZE = 640, 480
 GOAL_LIKELIHOOD_MS = 10.0
 """Likelihood of all particles x 4 cameras per frame, at most (issue #5: 5-10 ms)."""
@@ -527,7 +534,7 @@ FILTER_VARIANTS = (
     ("product, 0.8 / 0.2", {"fusion": "product", "w_colour": 0.8, "w_flow": 0.2}),
 )
 """Likelihood variants of the ``filter`` section; unnamed settings are `LikelihoodConfig`'s
-defaults (Gaussian form, colour lambda 0.1, flow lambda 0.0025, product fusion, occlusion
+defaults (Gaussian form, colour lambda 0.1, flow lambda 0.04, product fusion, occlusion
 weights) and weights 0.5 / 0.5."""
 
 
@@ -563,6 +570,58 @@ def section_filter(clip: Clip, budget: int, length: int, only: str | None = None
     table(rows, ("likelihood", "foreground", "mean error", "per start"))
 
 
+# --------------------------------------------------------------------------- tracker
+
+ABLATIONS = (
+    ("reference (defaults)", {}),
+    ("no flow", {"flow": "none"}),
+    ("no occlusion test", {"occlusion": "off"}),
+    ("references frozen at detection", {"appearance_rate": 0.0}),
+    ("one histogram per view", {"histogram_parts": 1}),
+    ("no foreground in the cues", {"foreground_cues": False}),
+    ("printed Eq. 6", {"likelihood_form": "paper_log"}),
+    ("printed Eq. 9 (sum)", {"fusion": "sum"}),
+)
+"""Variants of the ``tracker`` section, each a change of `ReferenceTracker`'s defaults."""
+
+
+def track(root: Path, params: dict[str, Any], out: Path) -> tuple[Any, Any]:
+    """Run `ReferenceTracker` over a dataset; its `RunResult` and `Score`."""
+    from mhbench.evaluate import score_predictions
+    from mhbench.harness import run_tracker
+    from mhbench.trackers.reference.tracker import ReferenceTracker
+
+    result = run_tracker(ReferenceTracker(**params), root, out)
+    return result, score_predictions(root, out / "predictions.csv")
+
+
+def section_tracker(root: Path, params: dict[str, Any], ablations: bool, work: Path) -> None:
+    rows = []
+    for label, change in ABLATIONS if ablations else ABLATIONS[:1]:
+        with Others() as o:
+            result, score = track(root, {**params, **change}, work / "tracker-run")
+        steps = np.asarray(result.step_seconds[1:]) * 1e3  # the first frame warms up
+        c, i = score.clear, score.identity
+        n = max(c.tp + c.fn, 1)
+        axes = score.axis_errors.overall
+        rows.append(
+            (
+                label,
+                f"{1 - (c.fn + c.fp + c.idsw) / n:.3f}",
+                f"{2 * i.idtp / max(2 * i.idtp + i.idfn + i.idfp, 1):.3f}",
+                str(c.idsw),
+                f"{axes['x'].rmse:.3f}",
+                f"{axes['y'].rmse:.3f}",
+                f"{np.median(steps):.1f}",
+                f"{1e3 / np.median(steps):.1f}",
+                f"{o.cores:.2f}",
+            )
+        )
+    print(f"\n[tracker] ReferenceTracker on {root}, parameters {params or 'default'}")
+    table(rows, ("variant", "MOTA", "IDF1", "IDSW", "RMSE x", "RMSE y", "ms/frame", "fps", "busy"))
+    goal("the tracker >= 15 frames/s (first row)", 1e3 / float(rows[0][6]) >= 15.0)
+
+
 # --------------------------------------------------------------------------- main
 
 
@@ -579,6 +638,10 @@ def main() -> None:
     p.add_argument("--length", type=int, default=40, help="frames per filter run (filter)")
     p.add_argument("--only", help="run the filter variants whose label contains this text")
     p.add_argument(
+        "--tracker-params", default="{}", help="JSON object of ReferenceTracker parameters"
+    )
+    p.add_argument("--ablations", action="store_true", help="tracker: run every ablation")
+    p.add_argument(
         "--wait-quiet",
         type=float,
         default=0.0,
@@ -590,15 +653,20 @@ def main() -> None:
     print("  ".join(f"{k}: {v}" for k, v in info.items()))
     print(f"opencv {cv2.__version__}, {cv2.getNumThreads()} threads")
     root = args.dataset or ensure_dataset(args.work)
-    clip = load_clip(root, args.upscale, args.frames)
-    print(f"dataset {root} ({len(clip.frames)} frames; scale x{clip.factor:g})")
     sections = SECTIONS if args.section == "all" else (args.section,)
+    clip = None
+    if set(sections) - {"tracker"}:
+        clip = load_clip(root, args.upscale, args.frames)
+        print(f"dataset {root} ({len(clip.frames)} frames; scale x{clip.factor:g})")
     run = {
         "flow": lambda: section_flow(clip),
         "occlusion": lambda: section_occlusion(clip),
         "colour": lambda: section_colour(clip),
         "filter": lambda: section_filter(clip, args.budgets[0], args.length, args.only),
         "speed": lambda: section_speed(clip, args.budgets),
+        "tracker": lambda: section_tracker(
+            root, json.loads(args.tracker_params), args.ablations, args.work
+        ),
     }
     for name in sections:
         wait_quiet(args.wait_quiet)

@@ -107,8 +107,11 @@ class LikelihoodConfig:
     ``colour_lambda``: λ of Eq. 6, in units of ``B²`` (the default 0.1 makes
     a hypothesis with ``B = 0.4`` in one view e^-1.6 as likely as a perfect
     match; measured best of 0.02, 0.1, 0.2, see the module docstring).
-    ``flow_lambda``: λ of Eq. 8, in units of ``F²`` (0.0025: a motion
-    mismatch of 5% of the box height in one view costs e^-1). ``form``:
+    ``flow_lambda``: λ of Eq. 8, in units of ``F²`` (0.04: a motion
+    mismatch of 20% of the box height per frame in one view costs e^-1; the
+    mean flow over a box is diluted by limbs and neighbours, and 0.0025 let
+    the flow cue pull the reference tracker off its targets: MOTA 0.845
+    against 0.888 on ``paper-five-targets``). ``form``:
     ``gaussian`` or ``paper_log``. ``fusion``: ``product`` or ``sum`` (Eq. 9
     as printed). ``occlusion_weighting``: weigh views by their visible
     fraction (True) or equally (False). ``min_distance``: lower clip of
@@ -116,7 +119,7 @@ class LikelihoodConfig:
     """
 
     colour_lambda: float = 0.1
-    flow_lambda: float = 0.0025
+    flow_lambda: float = 0.04
     form: Form = "gaussian"
     fusion: Fusion = "product"
     occlusion_weighting: bool = True

@@ -125,7 +125,7 @@ class ReferenceTracker(Tracker):
         min_visible: float = 0.9,
         occlusion: str = "hull",
         colour_lambda: float = 0.1,
-        flow_lambda: float = 0.0025,
+        flow_lambda: float = 0.04,
         likelihood_form: str = "gaussian",
         fusion: str = "product",
         w_colour: float = 0.8,
