@@ -1,4 +1,4 @@
-"""Reference tracker, end to end on a synthetic scene: a painted box person walking past two cameras."""
+"""Reference tracker end to end on a synthetic scene: a painted person walking past 3 cameras."""
 
 from __future__ import annotations
 

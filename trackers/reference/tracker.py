@@ -228,6 +228,15 @@ class ReferenceTracker(Tracker):
                 f"got {self.fusion_weights!r}"
             )
 
+    def _flow_used(self) -> bool:
+        """Whether a reachable fusion weight of the flow cue is positive (else flow is skipped)."""
+        if not self.fusion_rules:
+            return self.w_flow > 0
+        reachable = (
+            (0, 1, 2, 3) if self.lighting_model is not None else (0, 1)
+        )  # colour bad needs it
+        return any(self.fusion_weights[r][1] > 0 for r in reachable)
+
     def reset(self, scene: SceneInfo) -> None:
         from mhbench.trackers.common import (
             BackgroundModel,
@@ -280,7 +289,10 @@ class ReferenceTracker(Tracker):
         ]
         # the paper's modules
         self.pre_ = preprocess.Preprocessor(
-            len(cams), preprocess.FlowConfig(method=self.flow, scale=self.flow_scale)
+            len(cams),
+            preprocess.FlowConfig(
+                method=self.flow if self._flow_used() else "none", scale=self.flow_scale
+            ),
         )
         h_bins, s_bins = self.histogram_bins
         self.hist_ = appearance.HistogramConfig(
