@@ -45,12 +45,13 @@ flow method ``none``).
 Measured with ``benchmarks/reference_modules.py --section filter``
 (``paper-five-targets`` 320x240, filters started on the ground truth at 3
 frames, 40 frames each, 500 particles, foreground masks from the plates;
-mean x-y error): colour with the Gaussian form 0.157 m at λ 0.1 (0.175 m at
-0.02, 0.167 m at 0.2), the printed Eq. 6 0.140 m; without occlusion weights
-0.221 m; flow alone 0.294 m; Eq. 9's sum at 0.5 / 0.5 0.270 m against the
-product's 0.206 m (0.182 m at 0.8 / 0.2). The printed Eq. 6 tracked a little
-better here, most in one of the three runs (0.047 against 0.089 m); it is
-one parameter away.
+mean x-y error): colour alone with the Gaussian form 0.157 m at λ 0.1
+(0.175 m at 0.02, 0.167 m at 0.2), with the printed Eq. 6 0.140 m, without
+occlusion weights 0.221 m; flow alone 0.288 m; colour and flow at 0.5 / 0.5
+0.153 m multiplied, 0.186 m summed as in Eq. 9. The printed Eq. 6 did a
+little better here, most in one of the three runs (0.047 against 0.089 m),
+but worse in the whole tracker (``--section tracker``); it is one
+parameter away.
 """
 
 from __future__ import annotations
@@ -111,7 +112,7 @@ class LikelihoodConfig:
     mismatch of 20% of the box height per frame in one view costs e^-1; the
     mean flow over a box is diluted by limbs and neighbours, and 0.0025 let
     the flow cue pull the reference tracker off its targets: MOTA 0.845
-    against 0.888 on ``paper-five-targets``). ``form``:
+    against 0.888 on ``paper-five-targets``, 320x240). ``form``:
     ``gaussian`` or ``paper_log``. ``fusion``: ``product`` or ``sum`` (Eq. 9
     as printed). ``occlusion_weighting``: weigh views by their visible
     fraction (True) or equally (False). ``min_distance``: lower clip of
