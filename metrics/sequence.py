@@ -13,16 +13,24 @@ instead of frame by frame.
 
 from __future__ import annotations
 
+import operator
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Literal
+from typing import Literal, overload
 
 import numpy as np
 import pandas as pd
 
 from mhbench.errors import UserInputError
 
-__all__ = ["Pairs", "SequenceData", "prepare_sequence", "similarity_from_distance"]
+__all__ = [
+    "FrameDistances",
+    "Pairs",
+    "SequenceData",
+    "prepare_sequence",
+    "similarity_from_distance",
+]
 
 _CHUNK_PAIRS = 1 << 16
 """Dense (ground truth x prediction) pairs computed at once in `prepare_sequence`."""
@@ -83,16 +91,44 @@ def _pairs_from_frames(seq: SequenceData) -> Pairs:
     )  # fmt: skip
 
 
+class FrameDistances(Sequence[np.ndarray]):
+    """``distance[t]`` (g, k) metres of every frame, computed when asked from the rows'
+    positions instead of kept (the metrics read the similarity; a few read distances)."""
+
+    def __init__(self, g_pos: np.ndarray, k_pos: np.ndarray, g0: np.ndarray, k0: np.ndarray):
+        self._g_pos, self._k_pos, self._g0, self._k0 = g_pos, k_pos, g0, k0
+
+    def __len__(self) -> int:
+        return len(self._g0) - 1
+
+    @overload
+    def __getitem__(self, t: int) -> np.ndarray: ...
+    @overload
+    def __getitem__(self, t: slice) -> tuple[np.ndarray, ...]: ...
+    def __getitem__(self, t: int | slice) -> np.ndarray | tuple[np.ndarray, ...]:
+        if isinstance(t, slice):
+            return tuple(self[i] for i in range(*t.indices(len(self))))
+        t = operator.index(t)
+        t = t + len(self) if t < 0 else t
+        if not 0 <= t < len(self):
+            raise IndexError(f"frame {t} out of range 0..{len(self) - 1}")
+        gp = self._g_pos[self._g0[t] : self._g0[t + 1]]
+        kp = self._k_pos[self._k0[t] : self._k0[t + 1]]
+        if len(gp) == 0 or len(kp) == 0:
+            return np.zeros((len(gp), len(kp)))
+        return np.linalg.norm(gp[:, None, :] - kp[None, :, :], axis=-1)
+
+
 @dataclass(frozen=True)
 class SequenceData:
     """Per frame: ``gt_ids[t]`` (g,), ``tracker_ids[t]`` (k,) int arrays (renumbered) and
-    ``similarity[t]`` (g, k) float; ``distance[t]`` (g, k) metres. Ids are unique
-    within a frame."""
+    ``similarity[t]`` (g, k) float; ``distance[t]`` (g, k) metres (`prepare_sequence`
+    gives a `FrameDistances`, computed on access). Ids are unique within a frame."""
 
     gt_ids: tuple[np.ndarray, ...]
     tracker_ids: tuple[np.ndarray, ...]
     similarity: tuple[np.ndarray, ...]
-    distance: tuple[np.ndarray, ...]
+    distance: Sequence[np.ndarray]
     num_gt_ids: int
     num_tracker_ids: int
     threshold_m: float
@@ -172,7 +208,6 @@ def prepare_sequence(
     g0 = np.concatenate([[0], np.cumsum(ng_t)])  # first row of each frame
     k0 = np.concatenate([[0], np.cumsum(nk_t)])
     p0 = np.concatenate([[0], np.cumsum(ng_t * nk_t)])  # first dense pair of each frame
-    dist = np.empty(int(p0[-1]))
     sim = np.empty(int(p0[-1]))
     sparse_g, sparse_k = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
     start = 0
@@ -189,26 +224,23 @@ def prepare_sequence(
             diff = np.repeat(g_pos[rows, c], per_row) - k_pos[:, c].take(ki)
             d2 += diff * diff
         span = slice(int(p0[start]), int(p0[stop]))
-        np.sqrt(d2, out=dist[span])
-        sim[span] = similarity_from_distance(dist[span], threshold_m)
+        sim[span] = similarity_from_distance(np.sqrt(d2, out=d2), threshold_m)
         nonzero = np.flatnonzero(sim[span] > 0)
         sparse_g.append(gi[nonzero])
         sparse_k.append(ki[nonzero])
         start = stop
-    gt_ids, tr_ids, sims, dists = [], [], [], []
+    gt_ids, tr_ids, sims = [], [], []
     for t in range(n_frames):
-        shape = (int(ng_t[t]), int(nk_t[t]))
         gt_ids.append(g_id[g0[t] : g0[t + 1]])
         tr_ids.append(k_id[k0[t] : k0[t + 1]])
-        sims.append(sim[p0[t] : p0[t + 1]].reshape(shape))
-        dists.append(dist[p0[t] : p0[t + 1]].reshape(shape))
+        sims.append(sim[p0[t] : p0[t + 1]].reshape(int(ng_t[t]), int(nk_t[t])))
     gt_row, tr_row = np.concatenate(sparse_g), np.concatenate(sparse_k)
     pairs = Pairs(g_frame, g_id, k_frame, k_id, gt_row, tr_row, sim[sim > 0])
     return SequenceData(
         tuple(gt_ids),
         tuple(tr_ids),
         tuple(sims),
-        tuple(dists),
+        FrameDistances(g_pos, k_pos, g0, k0),
         len(g_values),
         len(k_values),
         threshold_m,
