@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 
@@ -56,6 +57,16 @@ def test_mask_background_bin_or_excluded():
     assert bin_image(hsv, without, mask).tolist() == [[55, EXCLUDED]]
     with pytest.raises(UserInputError, match="mask shape"):
         bin_image(hsv, with_bin, np.ones((2, 2), np.uint8))
+
+
+def test_binning_bgr_equals_binning_its_hsv():
+    rng = np.random.default_rng(5)
+    bgr = rng.integers(0, 256, (48, 64, 3)).astype(np.uint8)
+    mask = (rng.random((48, 64)) > 0.5).astype(np.uint8)
+    for scale in (1.0, 0.5, 0.25):
+        cfg = HistogramConfig(scale=scale, min_saturation=30)
+        want = BinnedImage.from_hsv(cv2.cvtColor(bgr, cv2.COLOR_BGR2HSV), cfg, mask).bins
+        np.testing.assert_array_equal(BinnedImage.from_bgr(bgr, cfg, mask).bins, want)
 
 
 def test_subsample_picks_cell_centres():

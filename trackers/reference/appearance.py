@@ -26,6 +26,7 @@ mask, background pixels go to one extra bin by default (see
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -145,10 +146,23 @@ def bin_image(
     """
     if hsv.dtype != np.uint8 or hsv.ndim != 3 or hsv.shape[2] != 3:
         raise UserInputError(f"bin_image: expected an (H, W, 3) uint8 HSV image, got {hsv.shape}")
+    return _bin_cells(subsample(hsv, config.scale), config, _cell_mask(mask, hsv, config))
+
+
+def _cell_mask(mask: np.ndarray | None, image: np.ndarray, config: HistogramConfig) -> Any:
+    if mask is None:
+        return None
+    if mask.shape != image.shape[:2]:
+        raise UserInputError(
+            f"bin_image: mask shape {mask.shape} is not the image's {image.shape[:2]}"
+        )
+    return subsample(mask, config.scale)
+
+
+def _bin_cells(cells: np.ndarray, config: HistogramConfig, mask: np.ndarray | None) -> np.ndarray:
+    """Bins (h, w) of HSV cells (h, w, 3) already on the grid, with a mask on the grid."""
     import cv2
 
-    H, W = hsv.shape[:2]
-    cells = subsample(hsv, config.scale)
     levels = np.arange(256)
     lut_h = (np.minimum(levels, 179) * config.h_bins // 180 * config.s_bins).astype(np.uint8)
     lut_s = (levels * config.s_bins // 256).astype(np.uint8)
@@ -159,9 +173,7 @@ def bin_image(
     if config.min_value > 0:
         drop |= cells[..., 2] < config.min_value
     if mask is not None:
-        if mask.shape != (H, W):
-            raise UserInputError(f"bin_image: mask shape {mask.shape} is not the image's {(H, W)}")
-        background = subsample(mask, config.scale) == 0
+        background = mask == 0
         if config.background_bin:
             bins[background] = config.h_bins * config.s_bins
         else:
@@ -264,6 +276,17 @@ class BinnedImage:
     ) -> BinnedImage:
         """Bin an HSV image (H, W, 3) uint8, optionally with a foreground mask (H, W)."""
         return cls(bin_image(hsv, config, mask), config)
+
+    @classmethod
+    def from_bgr(
+        cls, bgr: np.ndarray, config: HistogramConfig, mask: np.ndarray | None = None
+    ) -> BinnedImage:
+        """Bin a BGR image (H, W, 3) uint8: the same bins as ``from_hsv(to_hsv(bgr))``, with
+        only the grid's pixels converted to HSV (a sixteenth of them at scale 0.25)."""
+        from .preprocess import to_hsv
+
+        cells = to_hsv(subsample(bgr, config.scale))
+        return cls(_bin_cells(cells, config, _cell_mask(mask, bgr, config)), config)
 
     def part_counts(self, rects: np.ndarray) -> np.ndarray:
         """Counts (R, parts, n_bins) float64 of each rectangle's bands (`band_rects`), directly."""

@@ -160,24 +160,25 @@ class MotionIntegral:
         flow = motion.flow.astype(np.float32, copy=False)
         h, w = flow.shape[:2]
         H, W = motion.image_shape
-        fx, fy = cv2.split(flow)
-        if mask is None:
-            weight = np.ones((h, w), dtype=np.float32)
-        elif mask.shape != (H, W):
+        if mask is not None and mask.shape != (H, W):
             raise MhbenchError(
                 f"MotionIntegral: mask shape {mask.shape} is not the image's {(H, W)}"
             )
+        size = (max(1, round(W * scale)), max(1, round(H * scale)))
+        if scale >= motion.scale:
+            scale, size = motion.scale, (w, h)
+
+        def shrink(a: np.ndarray) -> np.ndarray:
+            if a.shape[:2] == (size[1], size[0]):
+                return a
+            return cv2.resize(a, size, interpolation=cv2.INTER_AREA)
+
+        if mask is None:
+            weighted, weight = shrink(flow), np.ones((size[1], size[0]), dtype=np.float32)
         else:
-            weight = cv2.resize(
-                (mask != 0).astype(np.float32), (w, h), interpolation=cv2.INTER_AREA
-            )
-            fx, fy = cv2.multiply(fx, weight), cv2.multiply(fy, weight)
-        layers = cv2.merge([fx, fy, weight])
-        if scale < motion.scale:
-            size = (max(1, round(W * scale)), max(1, round(H * scale)))
-            layers = cv2.resize(layers, size, interpolation=cv2.INTER_AREA)
-        else:
-            scale = motion.scale
+            fine = cv2.resize((mask != 0).astype(np.float32), (w, h), interpolation=cv2.INTER_AREA)
+            weighted, weight = shrink(flow * fine[..., None]), shrink(fine)
+        layers = np.dstack([weighted, weight])
         table = cv2.integral(layers, sdepth=cv2.CV_64F)  # (h'+1, w'+1, 3)
         self.shape = layers.shape[:2]
         self.scale = scale

@@ -179,18 +179,24 @@ class OpticalFlow:
 
 @dataclass(frozen=True)
 class PreprocessedView:
-    """One camera's pre-processed image: ``hsv`` (H, W, 3) uint8 and its `MotionField`."""
+    """One camera's pre-processed image: ``hsv`` (H, W, 3) uint8 (None when not asked
+    for) and its `MotionField`."""
 
-    hsv: np.ndarray
+    hsv: np.ndarray | None
     motion: MotionField | None
 
 
 @dataclass
 class Preprocessor:
-    """Pre-processing of every camera of a multi-view stream (one `OpticalFlow` per camera)."""
+    """Pre-processing of every camera of a multi-view stream (one `OpticalFlow` per camera).
+
+    ``hsv``: convert every image to HSV; a consumer that needs HSV only on a
+    subsampled grid (`appearance.BinnedImage.from_bgr`) turns it off.
+    """
 
     n_cameras: int
     flow: FlowConfig = field(default_factory=FlowConfig)
+    hsv: bool = True
 
     def __post_init__(self) -> None:
         self._flows = [OpticalFlow(self.flow) for _ in range(self.n_cameras)]
@@ -207,6 +213,6 @@ class Preprocessor:
                 f"preprocess: expected {self.n_cameras} camera images, got {len(images)}"
             )
         return tuple(
-            PreprocessedView(hsv=to_hsv(img), motion=flow(img))
+            PreprocessedView(hsv=to_hsv(img) if self.hsv else None, motion=flow(img))
             for img, flow in zip(images, self._flows, strict=True)
         )

@@ -293,6 +293,7 @@ class ReferenceTracker(Tracker):
             preprocess.FlowConfig(
                 method=self.flow if self._flow_used() else "none", scale=self.flow_scale
             ),
+            hsv=False,  # HSV on the histogram grid only (BinnedImage.from_bgr)
         )
         h_bins, s_bins = self.histogram_bins
         self.hist_ = appearance.HistogramConfig(
@@ -349,12 +350,12 @@ class ReferenceTracker(Tracker):
         cue_masks = masks if self.foreground_cues else [None] * len(images)
         cues = [
             CameraCues(
-                BinnedImage.from_hsv(v.hsv, self.hist_, m),
+                BinnedImage.from_bgr(img, self.hist_, m),
                 None
                 if v.motion is None
                 else MotionIntegral(v.motion, m, scale=self.histogram_scale),
             )
-            for v, m in zip(views, cue_masks, strict=True)
+            for img, v, m in zip(images, views, cue_masks, strict=True)
         ]
         estimate = self._track(images, cues)
         det = detect_on_floor(
@@ -414,6 +415,8 @@ class ReferenceTracker(Tracker):
         bank.update(res.log_global)
         estimate = bank.estimate()
         bank.resample(self.rng_)
+        # the occlusion test again at the estimates: taking the predictions' instead
+        # (a few centimetres away) cost 0.015 in MOTA on paper-five-targets
         seen = self._occlusion(estimate[:, :3])
         observed = self._histograms(cues, seen.rects)
         self.reference_, self.valid_ = update_references(
