@@ -107,6 +107,17 @@ def test_a_target_that_leaves_is_dropped_after_max_misses() -> None:
     assert [len(o) for o in out[14:22]] == [2, 2, 2, 2, 2, 1, 1, 1]  # coasts 4 frames, then gone
 
 
+def test_a_light_change_without_a_plate_makes_no_targets() -> None:
+    paths = crossing(24)
+    scene, frames, _ = synthetic(paths)
+    for i in (12, 13, 14):  # every camera darker than its only plate: mostly "foreground"
+        images = {k: (v * 0.45).astype(np.uint8) for k, v in frames[i].images.items()}
+        frames[i] = MultiViewFrame(i, i / FPS, images)
+    out = _run(OccupancyKalmanTracker(**SOLID), scene, frames)
+    assert [len(o) for o in out[2:]] == [2] * 22  # the two tracks coast through, nothing is born
+    assert {t.target_id for o in out[2:] for t in o} == {0, 1}
+
+
 @pytest.mark.parametrize(
     ("params", "message"),
     [
@@ -114,6 +125,7 @@ def test_a_target_that_leaves_is_dropped_after_max_misses() -> None:
         ({"min_cameras": 0}, "min_cameras"),
         ({"gate_m": -1.0}, "gate_m"),
         ({"explain_scale": 0.0}, "explain_scale"),
+        ({"max_foreground": 0.0}, "max_foreground"),
         ({"fg_blur_px": 4}, "blur_px"),
     ],
 )

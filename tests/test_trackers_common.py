@@ -293,6 +293,21 @@ def test_detection_finds_each_person_once_without_ghosts() -> None:
         detect_on_floor(masks, proj, grid, 0.0)
 
 
+def test_excluded_cameras_do_not_vote() -> None:
+    people = [(0.2, 0.5)]
+    masks, cams = _scene_masks(people)
+    grid = FloorGrid.over(SQUARE, 0.1)
+    proj = project_grid(grid, BoxModel(0.3, 0.3, 1.75), cams)
+    person = project_grid(grid, BoxModel(0.48, 0.48, 1.75), cams, 0.0)
+    whole = [np.ones_like(m) for m in masks]
+    none = [np.zeros_like(m) for m in masks]
+    kw = {"explained": person, "min_free": 0.4}
+    two_left = detect_on_floor(masks, proj, grid, 0.25, excluded=whole[:2] + none[2:], **kw)
+    assert len(two_left) == 1 and np.hypot(*(two_left.xy[0] - people[0])) < 0.15
+    one_left = detect_on_floor(masks, proj, grid, 0.25, excluded=whole[:3] + none[3:], **kw)
+    assert len(one_left) == 0  # a single camera is not enough (min_cameras = 2)
+
+
 def test_explained_pixels_count_neither_as_foreground_nor_as_area() -> None:
     cam = _down_camera()
     grid = FloorGrid(centres=np.array([[0.0, 0.0]]), cell_m=0.1)

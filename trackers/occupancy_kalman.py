@@ -56,7 +56,9 @@ class OccupancyKalmanTracker(Tracker):
       deep as the box model (the model is slimmer than a person so that its
       bounding rectangle fits a silhouette); ``min_free``: share of a cell's
       rectangle that must be unexplained for a camera to vote on it
-      (`common.detection`).
+      (`common.detection`); ``max_foreground``: a camera whose mask covers
+      more than this share of its image sits the frame out (its reference
+      no longer fits the light, e.g. a change that has no plate).
     - ``gate_m``: largest distance between a track's prediction and its
       detection; ``n_init``: consecutive hits that confirm a track;
       ``max_misses``: consecutive misses that delete a confirmed track.
@@ -85,6 +87,7 @@ class OccupancyKalmanTracker(Tracker):
         min_separation_m: float = 0.5,
         explain_scale: float = 1.4,
         min_free: float = 0.4,
+        max_foreground: float = 0.25,
         gate_m: float = 0.6,
         n_init: int = 3,
         max_misses: int = 8,
@@ -110,6 +113,7 @@ class OccupancyKalmanTracker(Tracker):
         self.min_separation_m = min_separation_m
         self.explain_scale = explain_scale
         self.min_free = min_free
+        self.max_foreground = max_foreground
         self.gate_m = gate_m
         self.n_init = n_init
         self.max_misses = max_misses
@@ -136,6 +140,10 @@ class OccupancyKalmanTracker(Tracker):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise UserInputError(f"{where}: {name} must be an int >= 1, got {value!r}")
+        if not 0.0 < self.max_foreground <= 1.0:
+            raise UserInputError(
+                f"{where}: max_foreground must be in (0, 1], got {self.max_foreground!r}"
+            )
         if not 0.0 < self.explain_scale <= 3.0:
             raise UserInputError(
                 f"{where}: explain_scale must be in (0, 3], got {self.explain_scale!r}"
@@ -210,8 +218,11 @@ class OccupancyKalmanTracker(Tracker):
         self.ids_, self.score_ = self.ids_[keep], self.score_[keep]
 
     def step(self, frame: MultiViewFrame) -> list[TrackedTarget]:
+        masks = self.foreground(frame)
+        # A camera whose mask is mostly foreground sees a light its reference does not fit.
+        untrusted = [np.full_like(m, m.mean() > self.max_foreground) for m in masks]
         det = detect_on_floor(
-            self.foreground(frame),
+            masks,
             self.projection_,
             self.grid_,
             self.occupancy_threshold,
@@ -219,6 +230,7 @@ class OccupancyKalmanTracker(Tracker):
             self.min_separation_m,
             self.explained_,
             min_free=self.min_free,
+            excluded=untrusted,
         )
         if len(self.x_):
             self.x_, self.P_ = self.kf_.predict(self.x_, self.P_)

@@ -59,6 +59,7 @@ def detect_on_floor(
     explained: GridProjection | None = None,
     max_targets: int = 100,
     min_free: float = 0.5,
+    excluded: Sequence[np.ndarray] | None = None,
 ) -> FloorDetections:
     """Detect targets in one frame's foreground ``masks`` (one (H, W) array per camera).
 
@@ -68,19 +69,25 @@ def detect_on_floor(
     projected with the box whose rectangles a detection explains (None:
     nothing is explained, plain non-maximum suppression on one occupancy
     map); ``min_free``: share of a cell's rectangle that must be
-    unexplained for a camera to see the cell. At most ``max_targets``
-    detections. Deterministic: ties go to the lower cell index.
+    unexplained for a camera to see the cell; ``excluded``: optional masks
+    (one per camera, non-zero = explained from the start), e.g. regions
+    taken by targets already tracked, or a whole image that cannot be
+    trusted. At most ``max_targets`` detections. Deterministic: ties go to
+    the lower cell index.
     """
     if not 0.0 < threshold <= 1.0:
         raise UserInputError(f"detection: threshold must be in (0, 1], got {threshold!r}")
     if min_cameras < 1:
         raise UserInputError(f"detection: min_cameras must be >= 1, got {min_cameras!r}")
     work = [(np.asarray(m) != 0).astype(np.uint8) for m in masks]
-    done = [np.zeros_like(m) for m in work]  # explained pixels
+    if excluded is None:
+        done = [np.zeros_like(m) for m in work]  # explained pixels
+    else:
+        done = [(np.asarray(m) != 0).astype(np.uint8) for m in excluded]
     alive = np.ones(len(grid), dtype=bool)
     near = 1.5 * grid.cell_m + 1e-9
     xy, score, cell = [], [], []
-    occ = occupancy(work, projection)
+    occ = occupancy(work, projection, None if excluded is None else done, min_free)
     while len(xy) < max_targets:
         ok = alive & (occ.cameras_over(threshold) >= min_cameras)
         if not ok.any():
