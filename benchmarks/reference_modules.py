@@ -416,7 +416,7 @@ def run_filters(
     bank = ParticleBank(budget)
     for row in g0.itertuples():
         bank.add(int(row.target_id), (row.x, row.y, row.z), rng, velocity=(row.vx, row.vy, 0.0))
-    pre = Preprocessor(len(cams))
+    pre = Preprocessor(len(cams), hsv=False)  # HSV on the histogram grid, as the tracker
     ref = valid = None
     times: dict[str, list[float]] = {k: [] for k in STAGES}
     cpu: dict[str, list[float]] = {k: [] for k in STAGES}
@@ -434,10 +434,10 @@ def run_filters(
             c.append(time.process_time())
             cues = [
                 lk.CameraCues(
-                    BinnedImage.from_hsv(v.hsv, cfg, mask),
+                    BinnedImage.from_bgr(img, cfg, mask),
                     None if v.motion is None else lk.MotionIntegral(v.motion, mask),
                 )
-                for v, mask in zip(views, masks, strict=True)
+                for img, v, mask in zip(images, views, masks, strict=True)
             ]
             t.append(time.perf_counter())
             c.append(time.process_time())
