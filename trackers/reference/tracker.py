@@ -37,6 +37,25 @@ Ablations: ``flow="none"`` or ``w_flow=0`` (no flow), ``occlusion="off"``
 ``histogram_parts=1`` (the paper's single histogram), ``likelihood_form
 ="paper_log"`` (Eq. 6 as printed), ``fusion="sum"`` (Eq. 9 as printed),
 ``smoothing=1`` (no output smoothing).
+
+Measured with ``benchmarks/reference_modules.py --section tracker
+--ablations --tracker-params '{"histogram_scale": 0.5}'`` on
+``paper-five-targets`` (320x240, 300 frames; no lighting model)::
+
+    variant                          MOTA   IDF1  IDSW  RMSE x  RMSE y
+    reference (defaults)            0.888  0.883     9   0.136   0.174
+    no flow                         0.900  0.883     9   0.178   0.168
+    no occlusion test               0.829  0.803     6   0.164   0.173
+    references frozen at detection  0.827  0.632    19   0.108   0.158
+    one histogram per view          0.864  0.806    12   0.140   0.148
+    no foreground in the cues       0.803  0.710    16   0.173   0.295
+    printed Eq. 6                   0.783  0.710    14   0.171   0.229
+    printed Eq. 9 (sum)             0.834  0.830    17   0.166   0.227
+
+The ``occupancy-kalman`` baseline scores MOTA 0.919, IDF1 0.907 on the same
+sequence: this first assembly does not beat it yet. At 640x480 (4 cameras,
+4-5 targets, 1000 particles) a frame costs about 63 ms of CPU, of which the
+foreground masks take about 40% and the detection scan about 20%.
 """
 
 from __future__ import annotations
