@@ -54,8 +54,9 @@ Measured with ``benchmarks/reference_modules.py --section tracker
 
 The ``occupancy-kalman`` baseline scores MOTA 0.919, IDF1 0.907 on the same
 sequence: this first assembly does not beat it yet. At 640x480 (4 cameras,
-4-5 targets, 1000 particles) a frame costs about 63 ms of CPU, of which the
-foreground masks take about 40% and the detection scan about 20%.
+4 targets, 1000 particles) a frame cost 63 ms of CPU (112 ms wall while
+other jobs kept the two cores busy); of that time the foreground masks take
+about 40% and the detection scan about 20% (cProfile).
 """
 
 from __future__ import annotations
