@@ -52,3 +52,31 @@ def trackeval_data(seq: SequenceData) -> dict:
         "tracker_ids": list(seq.tracker_ids),
         "similarity_scores": list(seq.similarity),
     }
+
+
+def lattice_sequence(
+    rng: np.random.Generator, n_frames: int = 30
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Corner cases: every position on a 0.25 m lattice, so many distances equal the 0.5 m
+    threshold exactly and several candidates tie; frames without ground truth, without
+    predictions or without either; predicted ids drawn from a small pool (reused by other
+    targets) and ids that appear in a single frame."""
+    cols = ["frame", "target_id", "x", "y", "z"]
+    gt, pred = [], []
+    for f in range(n_frames):
+        kind = rng.random()
+        cells = rng.choice(36, size=int(rng.integers(1, 5)), replace=False)
+        if kind >= 0.1:  # 10% of frames without ground truth
+            for t, c in enumerate(cells):
+                gt.append((f, 1 + t, 0.25 * (c % 6), 0.25 * (c // 6), 0.9))
+        if 0.1 <= kind < 0.2:  # another 10% without predictions
+            continue
+        pool = rng.permutation(6)
+        for k, c in enumerate(cells):
+            dx, dy = rng.integers(-2, 3, size=2)  # 0, 0.25 or 0.5 m along each axis
+            tid = int(pool[k]) if rng.random() < 0.8 else 1000 + f  # or seen only now
+            pred.append((f, tid, 0.25 * (c % 6 + dx), 0.25 * (c // 6 + dy), 0.9))
+    return (
+        pd.DataFrame(gt, columns=cols),
+        pd.DataFrame(pred, columns=cols).drop_duplicates(["frame", "target_id"]),
+    )

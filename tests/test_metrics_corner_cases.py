@@ -1,0 +1,35 @@
+"""CLEAR, Identity and HOTA equal TrackEval 1.3.0 on sequences full of corner cases:
+distances exactly at the threshold, ties between candidates, empty frames, reused ids and
+ids seen once (`metric_sequences.lattice_sequence`)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from metric_sequences import lattice_sequence, trackeval_data
+from test_metrics_clear import FIELDS as CLEAR_FIELDS
+from test_metrics_hota import _compare as compare_hota
+from test_metrics_identity import FIELDS as IDENTITY_FIELDS
+
+from mhbench.metrics import clear, hota, identity, prepare_sequence
+
+trackeval_metrics = pytest.importorskip("trackeval.metrics")
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_lattice_sequences_equal_trackeval(seed: int) -> None:
+    gt, pred = lattice_sequence(np.random.default_rng(seed))
+    seq = prepare_sequence(gt, pred, 30)
+    at_threshold = sum(int(np.sum(np.isclose(d, 0.5))) for d in seq.distance)
+    assert at_threshold > 0  # the sequence does test the threshold
+    data = trackeval_data(seq)
+    config = {"THRESHOLD": 0.5, "PRINT_CONFIG": False}
+    want = trackeval_metrics.CLEAR(config).eval_sequence(data)
+    got = clear(seq)
+    for theirs, ours in CLEAR_FIELDS.items():
+        assert getattr(got, ours) == pytest.approx(float(want[theirs]), abs=1e-9), theirs
+    want = trackeval_metrics.Identity(config).eval_sequence(data)
+    got = identity(seq)
+    for theirs, ours in IDENTITY_FIELDS.items():
+        assert getattr(got, ours) == pytest.approx(float(want[theirs]), abs=1e-9), theirs
+    compare_hota(hota(seq), trackeval_metrics.HOTA().eval_sequence(data))
