@@ -11,6 +11,9 @@ with a larger component, or one whose best total is within `TIE_MARGIN` of
 another matching's, is left to the caller's Hungarian solve of the whole
 frame: there every tie breaks as TrackEval's ``linear_sum_assignment``
 breaks it, and everywhere else the optimum is the only one, so both agree.
+Ties inside larger components are recognised by two equal weights in one
+component (what duplicated predictions give); a tie between sums of
+different weights there is not looked for.
 """
 
 from __future__ import annotations
@@ -128,8 +131,14 @@ def _match_chunk(
     frame_of_comp[comp] = gt_frame[g]
     del g, t, flip, rank, label
     small, large = np.minimum(size_g, size_t), np.maximum(size_g, size_t)
-    left = [frame_of_comp[small > DP_MAX_COLS]]
-    tied = False
+    big = small > DP_MAX_COLS
+    left = [frame_of_comp[big]]
+    # The programme sees ties only where it runs; in the larger components, count two
+    # equal weights in one component as one (how duplicated predictions tie).
+    in_big = np.flatnonzero(big[comp])
+    order = np.lexsort((weight[live[in_big]], comp[in_big]))
+    c_sorted, w_sorted = comp[in_big][order], weight[live[in_big]][order]
+    tied = bool(np.any((c_sorted[1:] == c_sorted[:-1]) & (w_sorted[1:] == w_sorted[:-1])))
     chosen = [np.zeros(0, np.int64)]
     slot = np.zeros(len(small), dtype=np.int64)
     wide = int(large.max(initial=0)) + 1

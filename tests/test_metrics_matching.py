@@ -76,10 +76,11 @@ def test_large_components_and_ties_are_left_to_the_hungarian_solve() -> None:
     assert sorted(weight[found.pairs].tolist()) == [0.8, 0.9]
 
 
-def _crowd(rng: np.random.Generator, n_frames: int = 60) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """30 people walking in 4 x 3 m (large clusters within 1 m) and a noisy tracker."""
-    n = 30
-    pos = rng.uniform((0, 0), (4, 3), (n, 2))
+def _crowd(
+    rng: np.random.Generator, n_frames: int = 60, n: int = 30, room: tuple = (4, 3)
+) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """``n`` people walking in a ``room`` (m; clusters within 1 m) and a noisy tracker."""
+    pos = rng.uniform((0, 0), room, (n, 2))
     vel = rng.normal(0, 0.03, (n, 2))
     gt, pred = [], []
     for f in range(n_frames):
@@ -92,9 +93,12 @@ def _crowd(rng: np.random.Generator, n_frames: int = 60) -> tuple[pd.DataFrame, 
     return pd.DataFrame(gt, columns=cols), pd.DataFrame(pred, columns=cols)
 
 
-@pytest.mark.parametrize("twins", [False, True])
-def test_hota_of_a_crowd_equals_trackeval(twins: bool) -> None:
-    gt, pred = _crowd(np.random.default_rng(5))
+@pytest.mark.parametrize(
+    ("n", "room", "twins"),
+    [(30, (4, 3), False), (30, (4, 3), True), (8, (0.5, 0.5), True)],  # last: one big cluster
+)
+def test_hota_of_a_crowd_equals_trackeval(n: int, room: tuple, twins: bool) -> None:
+    gt, pred = _crowd(np.random.default_rng(5), n=n, room=room)
     if twins:  # every prediction twice, under a second id: ties in every frame
         pred = pd.concat([pred, pred.assign(target_id=pred["target_id"] + 1000)])
     seq = prepare_sequence(gt, pred, 60)
