@@ -74,25 +74,61 @@ class ForegroundParams:
             raise UserInputError(f"foreground: blur_px must be odd, got {self.blur_px}")
 
 
-_Planes = tuple[NDArray[np.float32], NDArray[np.float32], NDArray[np.float32]]
+_ONES = np.ones((1, 3), dtype=np.float32)  # cv2.transform matrix: the sum of 3 channels
 
 
-def _planes(image: np.ndarray, blur_px: int) -> _Planes:
-    """The three colour planes of a BGR image as float32, Gaussian-smoothed."""
+def _blurred(image: np.ndarray, blur_px: int, out: NDArray[np.float32] | None = None) -> np.ndarray:
+    """A BGR image (H, W, 3) as float32, Gaussian-smoothed (into ``out`` when given)."""
     import cv2
 
-    out = image.astype(np.float32)
+    f = np.empty(image.shape, dtype=np.float32) if out is None else out
+    np.copyto(f, image)
     if blur_px > 1:
-        out = cv2.GaussianBlur(out, (blur_px, blur_px), 0)
-    b, g, r = cv2.split(out)
-    return b, g, r
+        cv2.GaussianBlur(f, (blur_px, blur_px), 0, dst=f)
+    return f
 
 
-def _reference(image: np.ndarray, blur_px: int) -> tuple[_Planes, NDArray[np.float32]]:
-    """A reference's planes and ``E.E`` per pixel, floored at 1 (a black reference: the
-    ratios mean nothing there and ``min_difference`` decides)."""
-    e = _planes(image, blur_px)
-    return e, np.maximum(e[0] * e[0] + e[1] * e[1] + e[2] * e[2], 1.0)
+class _Reference:
+    """A reference image prepared once for `_compare`: its smoothed colours ``e`` (H, W, 3)
+    float32 and, per pixel, ``1 / E.E`` and the three thresholds the tests reduce to.
+
+    With ``E.E`` floored at 1 (a black reference: the ratios mean nothing there and
+    ``min_difference`` decides), ``alpha < dark_ratio`` is ``I.E < dark_ratio E.E``,
+    ``alpha > bright_ratio`` is ``I.E > bright_ratio E.E`` and ``|I - E|^2 >
+    min_difference^2`` is ``I.I - 2 I.E > min_difference^2 - E.E``.
+    """
+
+    __slots__ = ("bright", "dark", "e", "far", "inv_ee")
+
+    def __init__(self, image: np.ndarray, p: ForegroundParams) -> None:
+        import cv2
+
+        self.e = _blurred(image, p.blur_px)
+        ee = np.maximum(cv2.transform(cv2.multiply(self.e, self.e), _ONES), np.float32(1.0))
+        self.inv_ee = np.float32(1.0) / ee
+        self.dark = ee * np.float32(p.dark_ratio)
+        self.bright = ee * np.float32(p.bright_ratio)
+        self.far = np.float32(p.min_difference**2) - ee
+
+
+class _Workspace:
+    """Scratch arrays of one image size, reused frame after frame (fresh full-frame
+    arrays cost page faults that take as long as the arithmetic)."""
+
+    def __init__(self, shape: tuple[int, ...]) -> None:
+        h, w = shape[:2]
+        self.shape = shape
+        self.i = np.empty((h, w, 3), dtype=np.float32)
+        self.prod = np.empty((h, w, 3), dtype=np.float32)
+        self.dot, self.ii, self.a, self.b = (np.empty((h, w), dtype=np.float32) for _ in range(4))
+        self.m, self.n = np.empty((h, w), dtype=np.uint8), np.empty((h, w), dtype=np.uint8)
+
+
+def _brightness(image: np.ndarray) -> float:
+    """Mean of all channels of a BGR image (``image.mean()``, one OpenCV pass)."""
+    import cv2
+
+    return float(np.mean(cv2.mean(image)[:3]))
 
 
 def _morph(mask: np.ndarray, op: int, size: int) -> np.ndarray:
@@ -113,19 +149,33 @@ def _check_image(image: np.ndarray, what: str) -> np.ndarray:
     return a
 
 
-def _compare(i: _Planes, e: _Planes, ee: NDArray[np.float32], p: ForegroundParams) -> np.ndarray:
-    """Foreground (H, W) uint8 0/1 of image planes ``i`` against reference planes ``e``."""
+def _compare(
+    image: np.ndarray, ref: _Reference, p: ForegroundParams, ws: _Workspace | None = None
+) -> np.ndarray:
+    """Foreground (H, W) uint8 0/1 of a BGR ``image`` against a prepared reference.
+
+    The colour model of the module docstring on OpenCV passes over float32
+    planes, in ``ws``'s arrays when given: ``alpha = I.E / E.E`` and
+    ``chroma^2 = I.I / E.E - alpha^2`` (``|I - alpha E|^2 / |E|^2``).
+    """
     import cv2
 
-    dot = i[0] * e[0] + i[1] * e[1] + i[2] * e[2]
-    ii = i[0] * i[0] + i[1] * i[1] + i[2] * i[2]
-    alpha = dot / ee
-    chroma_sq = ii / ee - alpha * alpha  # |I - alpha E|^2 / |E|^2
-    dist_sq = ii - 2.0 * dot + ee  # |I - E|^2 (ee floored at 1: off by < 1 where E is black)
-    changed = (chroma_sq > p.chroma**2) | (alpha < p.dark_ratio) | (alpha > p.bright_ratio)
-    mask = (changed & (dist_sq > p.min_difference**2)).astype(np.uint8)
+    ws = ws or _Workspace(image.shape)
+    i = _blurred(image, p.blur_px, ws.i)
+    dot = cv2.transform(cv2.multiply(i, ref.e, dst=ws.prod), _ONES, dst=ws.dot)
+    ii = cv2.transform(cv2.multiply(i, i, dst=ws.prod), _ONES, dst=ws.ii)
+    alpha = cv2.multiply(dot, ref.inv_ee, dst=ws.a)
+    chroma_sq = cv2.subtract(
+        cv2.multiply(ii, ref.inv_ee, dst=ws.b), cv2.multiply(alpha, alpha, dst=ws.a), dst=ws.b
+    )
+    changed = cv2.compare(chroma_sq, float(p.chroma**2), cv2.CMP_GT, dst=ws.m)
+    cv2.bitwise_or(changed, cv2.compare(dot, ref.dark, cv2.CMP_LT, dst=ws.n), dst=changed)
+    cv2.bitwise_or(changed, cv2.compare(dot, ref.bright, cv2.CMP_GT, dst=ws.n), dst=changed)
+    far = cv2.compare(cv2.scaleAdd(dot, -2.0, ii, dst=ws.a), ref.far, cv2.CMP_GT, dst=ws.n)
+    mask = cv2.bitwise_and(changed, far)  # 0/255, a new array: it is returned
     mask = _morph(mask, cv2.MORPH_OPEN, p.open_px)
-    return _morph(mask, cv2.MORPH_CLOSE, p.close_px)
+    mask = _morph(mask, cv2.MORPH_CLOSE, p.close_px)
+    return cv2.threshold(mask, 127, 1, cv2.THRESH_BINARY, dst=mask)[1]
 
 
 def foreground_mask(
@@ -142,7 +192,7 @@ def foreground_mask(
         raise UserInputError(
             f"foreground: image {image.shape} and background {background.shape} differ in size"
         )
-    return _compare(_planes(image, p.blur_px), *_reference(background, p.blur_px), p)
+    return _compare(image, _Reference(background, p), p)
 
 
 class BackgroundModel:
@@ -170,10 +220,11 @@ class BackgroundModel:
         plates = plates or {}
         self._states = sorted(plates)
         self._plates = [_check_image(plates[s], f"background plate {s!r}") for s in self._states]
-        self._plate_means = np.array([float(p.mean()) for p in self._plates])
-        self._refs: dict[int, tuple[_Planes, NDArray[np.float32]]] = {}
+        self._plate_means = np.array([_brightness(p) for p in self._plates])
+        self._refs: dict[int, _Reference] = {}
         self._history: list[np.ndarray] | None = []
-        self._median: tuple[_Planes, NDArray[np.float32]] | None = None
+        self._median: _Reference | None = None
+        self._workspace: _Workspace | None = None
 
     @property
     def has_plates(self) -> bool:
@@ -187,18 +238,18 @@ class BackgroundModel:
         return self._states[self._nearest_plate(image)]
 
     def _nearest_plate(self, image: np.ndarray) -> int:
-        return int(np.argmin(np.abs(self._plate_means - float(image.mean()))))
+        return int(np.argmin(np.abs(self._plate_means - _brightness(image))))
 
-    def _reference_for(self, image: np.ndarray) -> tuple[_Planes, NDArray[np.float32]]:
+    def _reference_for(self, image: np.ndarray) -> _Reference:
         if self._plates:
             i = self._nearest_plate(image)
             if i not in self._refs:
-                self._refs[i] = _reference(self._plates[i], self.params.blur_px)
+                self._refs[i] = _Reference(self._plates[i], self.params)
             return self._refs[i]
         if self._history is not None:  # still learning
             self._history.append(image.copy())
             med = np.median(np.stack(self._history), axis=0).round().astype(np.uint8)
-            self._median = _reference(med, self.params.blur_px)
+            self._median = _Reference(med, self.params)
             if len(self._history) == self.n_median_frames:
                 self._history = None  # frozen from now on
         assert self._median is not None
@@ -211,5 +262,7 @@ class BackgroundModel:
             raise UserInputError(
                 f"background: frame {image.shape} and plate {self._plates[0].shape} differ in size"
             )
-        e, ee = self._reference_for(image)
-        return _compare(_planes(image, self.params.blur_px), e, ee, self.params)
+        ref = self._reference_for(image)
+        if self._workspace is None or self._workspace.shape != image.shape:
+            self._workspace = _Workspace(image.shape)
+        return _compare(image, ref, self.params, self._workspace)
