@@ -344,7 +344,10 @@ def train_lighting(
     datasets: Annotated[list[Path], typer.Argument(help="Training dataset folders.")],
     output: Annotated[Path, typer.Option("-o", "--output", help="Model JSON to write.")],
     bins: Annotated[int, typer.Option(help="V-histogram bins N.", min=1, max=256)] = 32,
-    c: Annotated[float, typer.Option("--C", help="SVM regularisation C (larger: less).")] = 1.0,
+    c: Annotated[float, typer.Option("--C", help="SVM regularisation C (larger: less).")] = 100.0,
+    balanced: Annotated[
+        bool, typer.Option("--balanced", help="Weigh every class equally, not every image.")
+    ] = False,
     test: Annotated[
         list[Path] | None, typer.Option(help="Held-out dataset, every image (repeat).")
     ] = None,
@@ -363,12 +366,14 @@ def train_lighting(
     args += ["--bins", str(bins), "--C", repr(c)]
     for t in test or []:
         args += ["--test", str(t)]
+    args += ["--balanced"] if balanced else []
     args += ["--all-images"] if all_images else []
     report = train(
         datasets,
         output,
         bins=bins,
         C=c,
+        balanced=balanced,
         test=test or (),
         every_image=all_images,
         command=shlex.join(args),

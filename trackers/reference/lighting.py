@@ -31,6 +31,7 @@ from mhbench.errors import UserInputError
 __all__ = [
     "CLASSES",
     "DEFAULT_BINS",
+    "DEFAULT_C",
     "MODEL_FORMAT",
     "LightingClassifier",
     "LightingImages",
@@ -49,6 +50,8 @@ __all__ = [
 CLASSES: tuple[str, ...] = CONDITIONS
 #: Histogram bins N when none is given (the paper does not state its N).
 DEFAULT_BINS = 32
+#: SVM regularisation C when none is given (leave-one-seed-out choice, docs/lighting-classifier.md).
+DEFAULT_C = 100.0
 #: ``format`` field of a model file; ``version`` is :data:`_VERSION`.
 MODEL_FORMAT = "mhbench-lighting-svm"
 _VERSION = 1
@@ -240,14 +243,15 @@ def fit_lighting_classifier(
     features: np.ndarray,
     labels: Sequence[str],
     *,
-    C: float = 1.0,
+    C: float = DEFAULT_C,
+    balanced: bool = False,
     provenance: Mapping[str, Any] | None = None,
 ) -> LightingClassifier:
     """Train the Crammer-Singer multi-class linear SVM (§4.1) on (n, bins) histograms.
 
-    scikit-learn's ``LinearSVC(multi_class="crammer_singer")`` with class
-    weights inversely proportional to class frequency (so a rare class counts
-    as much as a common one), ``random_state=0``. Rows of the model follow
+    scikit-learn's ``LinearSVC(multi_class="crammer_singer", random_state=0)``;
+    every image weighs the same, or with ``balanced`` every class (weights
+    inversely proportional to class frequency). Rows of the model follow
     :data:`CLASSES` order (then any other label, sorted). ``provenance`` is
     stored with the model, completed with ``C``, the class weighting, the
     scikit-learn version and whether the solver converged.
@@ -272,7 +276,7 @@ def fit_lighting_classifier(
     svm = LinearSVC(
         multi_class="crammer_singer",
         C=C,
-        class_weight="balanced",
+        class_weight="balanced" if balanced else None,
         max_iter=100_000,
         random_state=0,
     )
@@ -288,7 +292,7 @@ def fit_lighting_classifier(
     info = {
         **(provenance or {}),
         "C": C,
-        "class_weight": "balanced",
+        "class_weight": "balanced" if balanced else None,
         "solver": "sklearn.svm.LinearSVC(multi_class='crammer_singer', random_state=0)",
         "sklearn_version": sklearn.__version__,
         "converged": converged,
@@ -340,6 +344,7 @@ class LightingImages:
         table: the table the labels came from, dataset-relative.
         features: (n, bins) float64 V histograms.
         labels: (n,) str lighting classes.
+        light_level: (n,) float64 the ground truth's relative light power of each image.
     """
 
     name: str
@@ -347,6 +352,7 @@ class LightingImages:
     table: str
     features: np.ndarray
     labels: np.ndarray
+    light_level: np.ndarray
 
 
 def lighting_images(
@@ -382,7 +388,7 @@ def lighting_images(
                 "pass --all-images to use every image of ground_truth/lighting.csv"
             )
         rows = pd.read_csv(path, dtype={"camera": str, "condition": str})
-        missing = {"camera", "frame", "condition"} - set(rows.columns)
+        missing = {"camera", "frame", "condition", "light_level"} - set(rows.columns)
         if missing:
             raise UserInputError(f"{path}: missing column(s) {sorted(missing)}")
     bad = sorted(set(rows["condition"].astype(str)) - set(CLASSES))
@@ -401,6 +407,7 @@ def lighting_images(
         table=table,
         features=features,
         labels=rows["condition"].to_numpy(dtype=str),
+        light_level=rows["light_level"].to_numpy(dtype=np.float64),
     )
 
 
@@ -475,7 +482,8 @@ def train_lighting(
     output: str | os.PathLike[str],
     *,
     bins: int = DEFAULT_BINS,
-    C: float = 1.0,
+    C: float = DEFAULT_C,
+    balanced: bool = False,
     test: Sequence[str | os.PathLike[str]] = (),
     every_image: bool = False,
     command: str = "",
@@ -484,7 +492,8 @@ def train_lighting(
 
     Training images: each dataset's ``extras/lighting_train.csv`` (every
     image of ``ground_truth/lighting.csv`` with ``every_image``); held-out
-    images: every image of each ``test`` dataset. ``command`` (the command
+    images: every image of each ``test`` dataset. ``bins``, ``C`` and
+    ``balanced`` as in :func:`v_histograms` and :func:`fit_lighting_classifier`. ``command`` (the command
     line that made the model) and both scores go into the model's provenance.
     """
     if not datasets:
@@ -499,7 +508,11 @@ def train_lighting(
         "class_counts": counts,
     }
     model = fit_lighting_classifier(
-        np.vstack([s.features for s in train_sets]), labels, C=C, provenance=provenance
+        np.vstack([s.features for s in train_sets]),
+        labels,
+        C=C,
+        balanced=balanced,
+        provenance=provenance,
     )
     train = score_lighting(model, train_sets)
     scored = score_lighting(model, test_sets) if test_sets else None
