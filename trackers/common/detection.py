@@ -27,7 +27,7 @@ from numpy.typing import NDArray
 
 from mhbench.errors import UserInputError
 from mhbench.trackers.common.floor_grid import FloorGrid, GridProjection
-from mhbench.trackers.common.occupancy import occupancy
+from mhbench.trackers.common.occupancy import OccupancyCounts
 
 __all__ = ["FloorDetections", "detect_on_floor"]
 
@@ -79,15 +79,11 @@ def detect_on_floor(
         raise UserInputError(f"detection: threshold must be in (0, 1], got {threshold!r}")
     if min_cameras < 1:
         raise UserInputError(f"detection: min_cameras must be >= 1, got {min_cameras!r}")
-    work = [(np.asarray(m) != 0).astype(np.uint8) for m in masks]
-    if excluded is None:
-        done = [np.zeros_like(m) for m in work]  # explained pixels
-    else:
-        done = [(np.asarray(m) != 0).astype(np.uint8) for m in excluded]
+    counts = OccupancyCounts(masks, projection, excluded)  # explained pixels left out
     alive = np.ones(len(grid), dtype=bool)
     near = 1.5 * grid.cell_m + 1e-9
     xy, score, cell = [], [], []
-    occ = occupancy(work, projection, None if excluded is None else done, min_free)
+    occ = counts.map(min_free)
     while len(xy) < max_targets:
         ok = alive & (occ.cameras_over(threshold) >= min_cameras)
         if not ok.any():
@@ -101,10 +97,9 @@ def detect_on_floor(
         cell.append(c)
         alive &= np.hypot(*(grid.centres - grid.centres[c]).T) >= min_separation_m
         if explained is not None:
-            for k, m in enumerate(done):
-                x0, y0, x1, y1 = explained.rects[c, k]
-                m[y0:y1, x0:x1] = 1
-            occ = occupancy(work, projection, done, min_free)
+            for k in range(explained.rects.shape[1]):
+                counts.explain(k, explained.rects[c, k])
+            occ = counts.map(min_free)
     return FloorDetections(
         np.array(xy, dtype=np.float64).reshape(-1, 2),
         np.array(score, dtype=np.float64),

@@ -6,6 +6,12 @@ occupancy of a cell in a camera is the share of foreground pixels inside the
 cell's projected box rectangle (`floor_grid.GridProjection`); with one
 integral image per camera (``cv2.integral``) each rectangle costs four
 look-ups, so all cells x cameras are one vectorised gather.
+
+The detection scan explains one person-sized rectangle per camera at a time
+and asks for the occupancy again; `OccupancyCounts` keeps the per-cell pixel
+counts and updates them from the newly explained pixels of that rectangle
+alone (an integral image of the rectangle, not of the frame), with the same
+integer counts, so the same occupancy, as a fresh `occupancy` call.
 """
 
 from __future__ import annotations
@@ -19,7 +25,7 @@ from numpy.typing import NDArray
 from mhbench.errors import UserInputError
 from mhbench.trackers.common.floor_grid import GridProjection
 
-__all__ = ["OccupancyMap", "occupancy"]
+__all__ = ["OccupancyCounts", "OccupancyMap", "occupancy"]
 
 
 @dataclass(frozen=True)
@@ -57,13 +63,30 @@ def _binary(mask: np.ndarray, size: tuple[int, int], what: str) -> np.ndarray:
     return binary
 
 
-def _box_sums(mask: np.ndarray, rects: np.ndarray) -> NDArray[np.int64]:
-    """Pixels set in ``mask`` inside each rectangle (n, 4) ``x0, y0, x1, y1``, via an integral image."""
+def _corners(rects: np.ndarray, shape: tuple[int, int]) -> NDArray[np.int64]:
+    """Flat indices (4, n) into an (H + 1, W + 1) integral image of the corners of rectangles
+    (n, 4) ``x0, y0, x1, y1``, clipped to an (H, W) image (an empty one sums to 0)."""
+    h, w = shape
+    r = rects.astype(np.int64)
+    x0, y0 = np.minimum(np.maximum(r[:, 0], 0), w), np.minimum(np.maximum(r[:, 1], 0), h)
+    x1, y1 = np.minimum(np.maximum(r[:, 2], x0), w), np.minimum(np.maximum(r[:, 3], y0), h)
+    y0 *= w + 1
+    y1 *= w + 1
+    return np.stack([y1 + x1, y0 + x1, y1 + x0, y0 + x0])
+
+
+def _sums(mask: np.ndarray, corners: np.ndarray) -> NDArray[np.int64]:
+    """Pixels set in ``mask`` inside each rectangle given by `_corners`, via an integral image."""
     import cv2
 
-    S = cv2.integral(mask)  # (H + 1, W + 1) int32: S[y, x] = sum of mask[:y, :x]
-    x0, y0, x1, y1 = rects.T
-    return (S[y1, x1] - S[y0, x1] - S[y1, x0] + S[y0, x0]).astype(np.int64)
+    S = cv2.integral(mask).ravel()  # (H + 1, W + 1) int32: S[y, x] = sum of mask[:y, :x]
+    t = S[corners]
+    return (t[0] - t[1] - t[2] + t[3]).astype(np.int64)
+
+
+def _box_sums(mask: np.ndarray, rects: np.ndarray) -> NDArray[np.int64]:
+    """Pixels set in ``mask`` inside each rectangle (n, 4) ``x0, y0, x1, y1``."""
+    return _sums(mask, _corners(rects, mask.shape))
 
 
 def occupancy(
@@ -104,3 +127,77 @@ def occupancy(
             _box_sums(fg, rects), free, out=np.zeros(n_cells), where=free > 0
         )
     return OccupancyMap(fraction=np.where(visible, fraction, 0.0), visible=visible)
+
+
+class OccupancyCounts:
+    """One frame's foreground and free pixel counts per cell and camera, updated as
+    rectangles get explained (the detection scan's loop).
+
+    ``masks``, ``projection``, ``excluded``: as `occupancy`. `explain` marks a
+    rectangle of one camera as explained; `map` gives what `occupancy` would
+    give for the masks and the pixels explained so far (the same integer counts).
+    ``excluded`` None and nothing explained yet: every camera sees its cells
+    as `GridProjection.visible` says, without the ``min_free`` test, as in
+    `occupancy`.
+    """
+
+    def __init__(
+        self,
+        masks: Sequence[np.ndarray],
+        projection: GridProjection,
+        excluded: Sequence[np.ndarray] | None = None,
+    ) -> None:
+        n_cells, n_cams, _ = projection.rects.shape
+        for what, given in (("masks", masks), ("excluded masks", excluded)):
+            if given is not None and len(given) != n_cams:
+                raise UserInputError(
+                    f"occupancy: expected {n_cams} {what} (one per camera), got {len(given)}"
+                )
+        self.projection = projection
+        self._area = projection.area_px
+        self._fg = [_binary(m, projection.image_sizes[c], f"mask {c}") for c, m in enumerate(masks)]
+        self._excluding = excluded is not None
+        self.fg_px = np.zeros((n_cells, n_cams), dtype=np.int64)
+        self.free_px = self._area.copy()
+        self._done: list[np.ndarray] = []
+        for c, fg in enumerate(self._fg):
+            corners = _corners(projection.rects[:, c], fg.shape)
+            if excluded is None:
+                self._done.append(np.zeros_like(fg))
+                self.fg_px[:, c] = _sums(fg, corners)
+                continue
+            out = _binary(excluded[c], projection.image_sizes[c], f"excluded mask {c}")
+            self._done.append(out)
+            self.free_px[:, c] -= _sums(out, corners)
+            self.fg_px[:, c] = _sums(fg & (1 - out), corners)
+
+    def explain(self, camera: int, rect: Sequence[int]) -> None:
+        """Mark pixels ``[y0:y1, x0:x1]`` of ``camera`` as explained (``rect``: x0, y0, x1, y1)."""
+        h, w = self._fg[camera].shape
+        x0, y0 = min(max(int(rect[0]), 0), w), min(max(int(rect[1]), 0), h)
+        x1, y1 = min(max(int(rect[2]), x0), w), min(max(int(rect[3]), y0), h)
+        self._excluding = True
+        if x1 <= x0 or y1 <= y0:
+            return
+        done = self._done[camera][y0:y1, x0:x1]
+        new = 1 - done  # pixels explained now and not before
+        new_fg = new & self._fg[camera][y0:y1, x0:x1]
+        done[:] = 1
+        local = self.projection.rects[:, camera] - np.array([x0, y0, x0, y0], dtype=np.int32)
+        corners = _corners(local, new.shape)  # the cells' rectangles within this one
+        self.free_px[:, camera] -= _sums(new, corners)
+        self.fg_px[:, camera] -= _sums(new_fg, corners)
+
+    @property
+    def explained(self) -> list[np.ndarray]:
+        """Per camera (H, W) uint8, 1 where pixels are explained (excluded or by `explain`)."""
+        return self._done
+
+    def map(self, min_free: float = 0.5) -> OccupancyMap:
+        """The `OccupancyMap` of the masks with the explained pixels left out."""
+        visible = self.projection.visible.copy()
+        if self._excluding:
+            visible &= self.free_px >= min_free * self._area
+        free = self.free_px
+        fraction = np.divide(self.fg_px, free, out=np.zeros(free.shape), where=free > 0)
+        return OccupancyMap(fraction=np.where(visible, fraction, 0.0), visible=visible)
