@@ -17,18 +17,25 @@ lists as its dict, as the tests feed it. Timed, median of ``--repeat`` runs:
 ``input``     ``prepare_sequence`` (the shared step; TrackEval's side adds
               wrapping its output into TrackEval's dict).
 ``metrics``   ours: ``clear`` + ``identity_and_mapping`` + ``hota``;
-              TrackEval: ``CLEAR``, ``Identity`` and ``HOTA`` ``eval_sequence``.
+              TrackEval: ``CLEAR``, ``Identity`` and ``HOTA`` ``eval_sequence``;
+              also each of the three alone.
 ``total``     both together, end to end from the tables.
+
+Each is given in wall-clock and in CPU seconds of this process (the work is
+single-threaded; on a busy machine the CPU figure is the closer one). The
+runs alternate sides; the cores other processes kept busy are printed.
 
 Peak memory is measured for each side in a fresh subprocess that reads the
 tables from a file: tracemalloc's peak over the work (every allocation made
 through Python, numpy's arrays included), and the growth of the resident
 set's high-water mark over the work (Linux, ``/proc/self/status`` ``VmHWM``
-after resetting it through ``/proc/self/clear_refs``).
+after resetting it through ``/proc/self/clear_refs``); each end to end and
+for the metrics alone (over what input building left allocated).
 
 Before any figure is printed the two sides' results are compared within
 1e-9 on the headline fields; a difference stops the benchmark. The only
-verdicts are the ``goal met: yes/no`` lines; nothing else is asserted.
+verdicts are the ``goal met: yes/no`` lines (speed judged on CPU time);
+nothing else is asserted.
 """
 
 from __future__ import annotations
@@ -50,7 +57,10 @@ import numpy as np
 import pandas as pd
 from generate import Others, goal, machine, table, wait_quiet  # benchmarks/generate.py
 
-from mhbench.metrics import SequenceData, clear, hota, identity_and_mapping, prepare_sequence
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from metric_sequences import trackeval_data  # TrackEval's input, as the tests build it
+
+from mhbench.metrics import clear, hota, identity_and_mapping, prepare_sequence
 
 FPS = 25.0
 ROOM_M = (8.0, 6.0)
@@ -182,20 +192,6 @@ def sequence_tables(
 # --------------------------------------------------------------------------- the two sides
 
 
-def trackeval_input(seq: SequenceData) -> dict[str, Any]:
-    """``seq`` as the dict TrackEval's ``eval_sequence`` takes (as the tests build it)."""
-    return {
-        "num_timesteps": seq.num_frames,
-        "num_gt_ids": seq.num_gt_ids,
-        "num_tracker_ids": seq.num_tracker_ids,
-        "num_gt_dets": seq.num_gt_dets,
-        "num_tracker_dets": seq.num_tracker_dets,
-        "gt_ids": list(seq.gt_ids),
-        "tracker_ids": list(seq.tracker_ids),
-        "similarity_scores": list(seq.similarity),
-    }
-
-
 def _trackeval_metrics() -> tuple[Any, Any, Any]:
     import contextlib
     import io
@@ -249,7 +245,7 @@ def run_trackeval(
     data = _timed(
         seconds,
         "input",
-        lambda: trackeval_input(prepare_sequence(gt, pred, n_frames, THRESHOLD_M)),
+        lambda: trackeval_data(prepare_sequence(gt, pred, n_frames, THRESHOLD_M)),
     )
     built()
     results = {
@@ -427,10 +423,10 @@ ROWS = (
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--frames", type=int, default=10_000)
-    parser.add_argument("--targets", type=int, default=20)
+    parser.add_argument("--frames", type=int, default=10_000, help="frames of the sequence")
+    parser.add_argument("--targets", type=int, default=20, help="people over the sequence")
     parser.add_argument("--repeat", type=int, default=5, help="timed runs per side (median)")
-    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--seed", type=int, default=0, help="seed of the sequence")
     parser.add_argument(
         "--wait-quiet",
         type=float,
