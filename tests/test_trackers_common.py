@@ -27,6 +27,7 @@ from mhbench.trackers.common import (
     occupancy,
     project_grid,
 )
+from mhbench.trackers.common.occupancy import OccupancyCounts
 
 SQUARE = ((-2.0, -2.0), (2.0, -2.0), (2.0, 2.0), (-2.0, 2.0))
 PERSON = BoxModel(
@@ -258,6 +259,21 @@ def test_bad_foreground_parameters_are_user_errors() -> None:
         ForegroundParams(blur_px=4)
     with pytest.raises(UserInputError, match="uint8"):
         foreground_mask(np.zeros((4, 4)), np.zeros((4, 4, 3), np.uint8))
+    with pytest.raises(UserInputError, match="scale"):
+        ForegroundParams(scale=0.0)
+
+
+def test_foreground_at_half_scale_keeps_the_square_and_the_full_size() -> None:
+    cam = lab_cameras()[0]
+    bg = plate(cam)
+    image = bg.copy()
+    image[30:70, 50:90] = (60, 80, 170)
+    full = foreground_mask(image, bg)
+    half = foreground_mask(image, bg, ForegroundParams(scale=0.5))
+    assert half.shape == full.shape and half.dtype == np.uint8 and set(np.unique(half)) <= {0, 1}
+    assert half[32:68, 52:88].all() and half[:26].sum() == 0 and half[74:].sum() == 0
+    iou = np.logical_and(half, full).sum() / np.logical_or(half, full).sum()
+    assert iou > 0.9
 
 
 # ---- detection
@@ -324,6 +340,27 @@ def test_explained_pixels_count_neither_as_foreground_nor_as_area() -> None:
     excluded[34:40, 47:50] = 1  # more than half explained: the camera no longer sees the cell
     occ = occupancy([mask], proj, [excluded], min_free=0.5)
     assert not occ.visible[0, 0] and occ.fraction[0, 0] == 0.0
+
+
+def test_occupancy_counts_follow_explained_rectangles_like_a_fresh_count() -> None:
+    rng = np.random.default_rng(11)
+    cams = lab_cameras(64, 48)
+    grid = FloorGrid.over(SQUARE, 0.5)
+    proj = project_grid(grid, BoxModel(), cams, min_in_view=0.0)
+    masks = [(rng.random((48, 64)) < 0.4).astype(np.uint8) for _ in cams]
+    start = [(rng.random((48, 64)) < 0.1).astype(np.uint8) for _ in cams]
+    for excluded in (None, start):
+        counts = OccupancyCounts(masks, proj, excluded)
+        done = [np.zeros((48, 64), np.uint8) if excluded is None else e.copy() for e in start]
+        for x0, y0, x1, y1 in ((5, 4, 30, 40), (20, 10, 50, 30), (-3, 40, 70, 60), (9, 9, 9, 20)):
+            for k in range(len(cams)):
+                counts.explain(k, (x0 + k, y0, x1 + k, y1))
+                done[k][max(y0, 0) : y1, max(x0 + k, 0) : x1 + k] = 1
+            want = occupancy(masks, proj, done, min_free=0.6)
+            got = counts.map(min_free=0.6)
+            np.testing.assert_array_equal(got.visible, want.visible)
+            np.testing.assert_array_equal(got.fraction, want.fraction)
+            assert all(np.array_equal(a, b) for a, b in zip(counts.explained, done, strict=True))
 
 
 # ---- Kalman filter and association

@@ -45,6 +45,11 @@ class ForegroundParams:
             (removes specks; 0 or 1 for none).
         close_px: side of the kernel of the closing that follows (fills
             holes; 0 or 1 for none).
+        scale: the test runs on image and reference area-averaged to this
+            fraction of their size, in (0, 1], with the three kernels scaled
+            alike (to the nearest odd side), and the mask is brought back to
+            full size by nearest neighbour: 0.5 costs a quarter of the
+            arithmetic for masks that differ along the silhouettes' edges.
     """
 
     min_difference: float = 24.0
@@ -54,8 +59,11 @@ class ForegroundParams:
     blur_px: int = 5
     open_px: int = 3
     close_px: int = 7
+    scale: float = 1.0
 
     def __post_init__(self) -> None:
+        if not (isinstance(self.scale, int | float) and 0.0 < self.scale <= 1.0):
+            raise UserInputError(f"foreground: scale must be in (0, 1], got {self.scale!r}")
         if not (0.0 < self.dark_ratio < 1.0 < self.bright_ratio):
             raise UserInputError(
                 f"foreground: expected 0 < dark_ratio < 1 < bright_ratio, got "
@@ -77,12 +85,29 @@ class ForegroundParams:
 _ONES = np.ones((1, 3), dtype=np.float32)  # cv2.transform matrix: the sum of 3 channels
 
 
-def _blurred(image: np.ndarray, blur_px: int, out: NDArray[np.float32] | None = None) -> np.ndarray:
-    """A BGR image (H, W, 3) as float32, Gaussian-smoothed (into ``out`` when given)."""
+def _side(px: int, scale: float) -> int:
+    """A kernel side of ``px`` full-resolution pixels at ``scale``: the nearest odd side."""
+    if px <= 1 or scale == 1.0:
+        return px
+    return 2 * int((px - 1) * scale / 2.0 + 0.5) + 1
+
+
+def _small_size(shape: tuple[int, ...], scale: float) -> tuple[int, int]:
+    """(w, h) of an (H, W, ...) image at ``scale``."""
+    return max(1, round(shape[1] * scale)), max(1, round(shape[0] * scale))
+
+
+def _blurred(
+    image: np.ndarray, p: ForegroundParams, out: NDArray[np.float32] | None = None
+) -> np.ndarray:
+    """A BGR image (H, W, 3) as float32 at ``p.scale``, Gaussian-smoothed (into ``out``)."""
     import cv2
 
+    if p.scale != 1.0:
+        image = cv2.resize(image, _small_size(image.shape, p.scale), interpolation=cv2.INTER_AREA)
     f = np.empty(image.shape, dtype=np.float32) if out is None else out
     np.copyto(f, image)
+    blur_px = _side(p.blur_px, p.scale)
     if blur_px > 1:
         cv2.GaussianBlur(f, (blur_px, blur_px), 0, dst=f)
     return f
@@ -103,7 +128,7 @@ class _Reference:
     def __init__(self, image: np.ndarray, p: ForegroundParams) -> None:
         import cv2
 
-        self.e = _blurred(image, p.blur_px)
+        self.e = _blurred(image, p)
         ee = np.maximum(cv2.transform(cv2.multiply(self.e, self.e), _ONES), np.float32(1.0))
         self.inv_ee = np.float32(1.0) / ee
         self.dark = ee * np.float32(p.dark_ratio)
@@ -115,8 +140,8 @@ class _Workspace:
     """Scratch arrays of one image size, reused frame after frame (fresh full-frame
     arrays cost page faults that take as long as the arithmetic)."""
 
-    def __init__(self, shape: tuple[int, ...]) -> None:
-        h, w = shape[:2]
+    def __init__(self, shape: tuple[int, ...], scale: float = 1.0) -> None:
+        w, h = _small_size(shape, scale)
         self.shape = shape
         self.i = np.empty((h, w, 3), dtype=np.float32)
         self.prod = np.empty((h, w, 3), dtype=np.float32)
@@ -160,8 +185,8 @@ def _compare(
     """
     import cv2
 
-    ws = ws or _Workspace(image.shape)
-    i = _blurred(image, p.blur_px, ws.i)
+    ws = ws or _Workspace(image.shape, p.scale)
+    i = _blurred(image, p, ws.i)
     dot = cv2.transform(cv2.multiply(i, ref.e, dst=ws.prod), _ONES, dst=ws.dot)
     ii = cv2.transform(cv2.multiply(i, i, dst=ws.prod), _ONES, dst=ws.ii)
     alpha = cv2.multiply(dot, ref.inv_ee, dst=ws.a)
@@ -173,8 +198,10 @@ def _compare(
     cv2.bitwise_or(changed, cv2.compare(dot, ref.bright, cv2.CMP_GT, dst=ws.n), dst=changed)
     far = cv2.compare(cv2.scaleAdd(dot, -2.0, ii, dst=ws.a), ref.far, cv2.CMP_GT, dst=ws.n)
     mask = cv2.bitwise_and(changed, far)  # 0/255, a new array: it is returned
-    mask = _morph(mask, cv2.MORPH_OPEN, p.open_px)
-    mask = _morph(mask, cv2.MORPH_CLOSE, p.close_px)
+    mask = _morph(mask, cv2.MORPH_OPEN, _side(p.open_px, p.scale))
+    mask = _morph(mask, cv2.MORPH_CLOSE, _side(p.close_px, p.scale))
+    if p.scale != 1.0:
+        mask = cv2.resize(mask, image.shape[1::-1], interpolation=cv2.INTER_NEAREST)
     return cv2.threshold(mask, 127, 1, cv2.THRESH_BINARY, dst=mask)[1]
 
 
@@ -264,5 +291,5 @@ class BackgroundModel:
             )
         ref = self._reference_for(image)
         if self._workspace is None or self._workspace.shape != image.shape:
-            self._workspace = _Workspace(image.shape)
+            self._workspace = _Workspace(image.shape, self.params.scale)
         return _compare(image, ref, self.params, self._workspace)
