@@ -392,7 +392,9 @@ def time_sides(
     runs: dict[str, list[dict[str, float]]] = {side: [] for side in SIDES}
     for r in range(repeat):
         for side in SIDES if r % 2 == 0 else reversed(SIDES):
-            wait_quiet(wait_s)
+            if wait_s > 0:  # waiting leaves caches and memory cold: warm up again first
+                wait_quiet(wait_s)
+                SIDES[side](gt, pred, n_frames, metrics)
             gc.collect()
             with Others() as others:
                 _, seconds = SIDES[side](gt, pred, n_frames, metrics)
@@ -432,7 +434,8 @@ def main() -> None:
         type=float,
         default=0.0,
         metavar="S",
-        help="before each timed run wait up to S seconds for other processes to go idle",
+        help="before each timed run wait up to S seconds for other processes to go idle "
+        "(then one untimed run of that side)",
     )
     parser.add_argument("--memory-child", nargs=3, help=argparse.SUPPRESS)
     args = parser.parse_args()
