@@ -10,6 +10,7 @@ from mhbench.camera import Camera
 from mhbench.errors import UserInputError
 from mhbench.testing import check_tracker
 from mhbench.tracker import MultiViewFrame, SceneInfo
+from mhbench.trackers.reference.lighting import LightingClassifier
 from mhbench.trackers.reference.occlusion import box_vertices
 from mhbench.trackers.reference.tracker import ReferenceTracker
 
@@ -35,8 +36,14 @@ def paint(cam: Camera, img: np.ndarray, floor_xy: tuple[float, float]) -> None:
         cv2.fillConvexPoly(img, np.round(hull).astype(np.int32), colour)
 
 
-def walking_scene(n_frames: int = 24) -> tuple[SceneInfo, list[MultiViewFrame], np.ndarray]:
-    """A person walking along x at 1 m/s; returns the scene, frames and true floor points."""
+def walking_scene(
+    n_frames: int = 24, dim_from: int | None = None, gain: float = 0.4
+) -> tuple[SceneInfo, list[MultiViewFrame], np.ndarray]:
+    """A person walking along x at 1 m/s; returns the scene, frames and true floor points.
+
+    From frame ``dim_from`` on the light drops: every image is scaled by ``gain``
+    (the scene's only plate stays the bright one).
+    """
     cams = cameras()
     rng = np.random.default_rng(7)
     plate = np.full((H, W, 3), 120, dtype=np.uint8)
@@ -47,6 +54,8 @@ def walking_scene(n_frames: int = 24) -> tuple[SceneInfo, list[MultiViewFrame], 
         for cam in cams:
             img = plate.copy()
             paint(cam, img, tuple(xy))
+            if dim_from is not None and i >= dim_from:
+                img = (img * gain).round().astype(np.uint8)
             noise = rng.integers(-3, 4, img.shape)
             images[cam.name] = np.clip(img.astype(np.int16) + noise, 0, 255).astype(np.uint8)
         frames.append(MultiViewFrame(i, i / FPS, images))
@@ -73,7 +82,7 @@ PARAMS = {
     "no flow, no occlusion test, fixed weights": {
         "flow": "none",
         "occlusion": "off",
-        "fusion_rules": False,
+        "rule_fusion": False,
         "w_flow": 0.0,
     },
     "printed Eq. 6 and Eq. 9, one histogram": {
@@ -119,7 +128,105 @@ def test_bad_parameters_are_reported():
         ReferenceTracker(occlusion="maybe").reset(scene)
     with pytest.raises(UserInputError, match="n_init must be an int"):
         ReferenceTracker(n_init=0).reset(scene)
-    with pytest.raises(UserInputError, match="fusion_weights"):
-        ReferenceTracker(fusion_weights=((1.0, 0.0),)).reset(scene)
+    with pytest.raises(UserInputError, match="fusion_rules.*missing"):
+        ReferenceTracker(fusion_rules={"good/good": [1.0, 0.0]}).reset(scene)
+    with pytest.raises(UserInputError, match="fusion rules: bad/bad: weights must be"):
+        rules = {"good/good": [1, 0], "good/bad": [1, 0], "bad/good": [0, 1], "bad/bad": [-1, 0]}
+        ReferenceTracker(fusion_rules=rules).reset(scene)
+    with pytest.raises(UserInputError, match="fusion_rules must be a mapping"):
+        ReferenceTracker(fusion_rules=[[1, 0]] * 4).reset(scene)
+    with pytest.raises(UserInputError, match="background_plates must be one of"):
+        ReferenceTracker(background_plates="every").reset(scene)
     with pytest.raises(UserInputError, match="flow method"):
         ReferenceTracker(flow="lucas").reset(scene)
+
+
+def brightness_model(path) -> str:
+    """A 4-bin lighting classifier: ``good`` where most pixels have V >= 64, else dark."""
+    coef = np.array([[0.0, 1.0, 1.0, 1.0], [1.0, 0.0, 0.0, 0.0]])
+    LightingClassifier(coef, np.zeros(2), ("good", "insufficient"), 4).save(path)
+    return str(path)
+
+
+def test_a_light_change_rebuilds_the_background_and_detection_resumes(tmp_path):
+    scene, frames, truth = walking_scene(30, dim_from=12)
+    model = brightness_model(tmp_path / "light.json")
+    tracker = ReferenceTracker(
+        seed=1, particles=300, histogram_scale=0.5, lighting_model=model, light_confirm=1
+    )
+    tracker.reset(scene)
+    out, active, modules = [], [], []
+    for f in frames:
+        out.append(tracker.step(f))
+        active.append(any(r.active for r in tracker.rebuilders_))
+        modules.append(set(tracker.module_seconds_))
+    assert not any(active[:12]) and all(active[12:14])  # seen at the change's first frame
+    assert "detection" in modules[11] and "detection" not in modules[12]  # suspended
+    assert "background_update" in modules[12]
+    resumed = next(i for i in range(12, len(frames)) if not active[i])
+    assert resumed <= 12 + round(tracker.rebuild_max_s * FPS) + 1
+    assert all("detection" in m for m in modules[resumed + 1 :])  # from the next frame
+    # the installed reference is the dimmed empty scene: it has no foreground
+    dim_plate = (scene.backgrounds["cam0"]["good"] * 0.4).round().astype(np.uint8)
+    assert tracker.backgrounds_[0].apply(dim_plate).mean() < 0.01
+    assert {t.target_id for targets in out for t in targets} == {0}
+    assert all(len(targets) == 1 for targets in out[tracker.n_init :])
+    last = out[-1][0]
+    assert np.hypot(last.x - truth[-1, 0], last.y - truth[-1, 1]) < 0.2
+
+
+def test_without_the_update_the_old_reference_no_longer_fits(tmp_path):
+    scene, frames, _ = walking_scene(16, dim_from=12)
+    model = brightness_model(tmp_path / "light.json")
+    tracker = ReferenceTracker(
+        particles=200, histogram_scale=0.5, lighting_model=model, background_update=False
+    )
+    run(tracker, scene, frames)
+    assert not any(r.active for r in tracker.rebuilders_)
+    assert tracker.backgrounds_[0].apply(frames[-1].images["cam0"]).mean() > 0.9
+    assert tracker.light_classes_ == ["insufficient"] * 3
+
+
+def test_rule_bank_round_trips_and_reaches_the_filter():
+    rules = {"good/good": [3, 1], "good/bad": [1, 0], "bad/good": [0, 1], "bad/bad": [0, 0]}
+    tracker = ReferenceTracker(fusion_rules=rules)
+    again = ReferenceTracker(**tracker.get_params())
+    assert again.get_params() == tracker.get_params()
+    assert again.fusion_rules == rules  # stored as given: plain values
+    scene, frames, _ = walking_scene(8)
+    again.reset(scene)
+    assert again.rules_.rules["good/good"] == (0.75, 0.25)
+    for f in frames:
+        again.step(f)
+    assert set(again.module_seconds_) >= {"foreground", "flow", "likelihood", "detection"}
+    assert all(v >= 0 for v in again.module_seconds_.values())
+    # a bank that never weighs the flow cue: no optical flow is computed
+    no_flow = {"good/good": [1, 0], "good/bad": [1, 0], "bad/good": [1, 0], "bad/bad": [1, 0]}
+    tracker = ReferenceTracker(fusion_rules=no_flow)
+    tracker.reset(scene)
+    assert tracker.pre_.flow.method == "none"
+
+
+def test_a_target_with_both_cues_unusable_is_lost_and_redetected(tmp_path):
+    """Dark light (colour bad) and a bank whose flow is never usable: the target is lost
+    every frame and follows its detections under the same id."""
+    scene, frames, truth = walking_scene(24, dim_from=0)
+    for plates in scene.backgrounds.values():  # the empty scene in the dim light
+        plates["good"] = (plates["good"] * 0.4).round().astype(np.uint8)
+    model = brightness_model(tmp_path / "light.json")
+    tracker = ReferenceTracker(
+        seed=2,
+        particles=300,
+        histogram_scale=0.5,
+        lighting_model=model,
+        flow_min_speed=10.0,  # flow never usable
+    )
+    tracker.reset(scene)
+    out, lost = [], []
+    for f in frames:
+        out.append(tracker.step(f))
+        lost.append(tracker.lost_.tolist())
+    assert all(v == [True] for v in lost[tracker.n_init :])
+    assert {t.target_id for targets in out for t in targets} == {0}
+    last = out[-1][0]
+    assert np.hypot(last.x - truth[-1, 0], last.y - truth[-1, 1]) < 0.25

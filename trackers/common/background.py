@@ -264,6 +264,20 @@ class BackgroundModel:
             return None
         return self._states[self._nearest_plate(image)]
 
+    def set_background(self, image: np.ndarray) -> None:
+        """Use ``image`` (H, W, 3) uint8 BGR as the only reference from now on (state
+        ``"set"``), e.g. a background rebuilt after a light change (paper §4.3); the
+        plates and any median being learnt are forgotten."""
+        image = _check_image(image, "background image").copy()
+        if self._plates and image.shape != self._plates[0].shape:
+            raise UserInputError(
+                f"background: new image {image.shape} and plate {self._plates[0].shape} "
+                "differ in size"
+            )
+        self._states, self._plates = ["set"], [image]
+        self._plate_means = np.array([_brightness(image)])
+        self._refs, self._history, self._median = {}, None, None
+
     def _nearest_plate(self, image: np.ndarray) -> int:
         return int(np.argmin(np.abs(self._plate_means - _brightness(image))))
 

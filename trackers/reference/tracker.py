@@ -61,6 +61,8 @@ about 40% and the detection scan about 20% (cProfile).
 
 from __future__ import annotations
 
+import time
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -68,9 +70,20 @@ import numpy as np
 from mhbench.errors import UserInputError
 from mhbench.tracker import MultiViewFrame, SceneInfo, TrackedTarget, Tracker
 
-__all__ = ["ReferenceTracker"]
+__all__ = ["DEFAULT_TRACKER_RULES", "ReferenceTracker"]
 
 _OCCLUSION = ("hull", "obb", "aabb", "off")
+_PLATES = ("initial", "all")
+
+DEFAULT_TRACKER_RULES: dict[str, tuple[float, float]] = {
+    "good/good": (0.8, 0.2),
+    "good/bad": (1.0, 0.0),
+    "bad/good": (0.3, 0.7),
+    "bad/bad": (0.0, 0.0),
+}
+"""The tracker's rule bank (``fusion_rules=None``): Fig. 8's classes with the good/good
+and bad/good weights of the filter benchmark (flow alone pulls a filter off its target);
+both cues bad declares the target lost (§4.4)."""
 
 
 class ReferenceTracker(Tracker):
@@ -150,17 +163,20 @@ class ReferenceTracker(Tracker):
         fusion: str = "product",
         w_colour: float = 0.8,
         w_flow: float = 0.2,
-        fusion_rules: bool = True,
-        fusion_weights: tuple[tuple[float, float], ...] = (
-            (0.8, 0.2),
-            (1.0, 0.0),
-            (0.3, 0.7),
-            (1.0, 0.0),
-        ),
+        rule_fusion: bool = True,
+        fusion_rules: Mapping[str, Sequence[float]] | None = None,
+        lost_redetect: bool = True,
         lighting_model: str | None = None,
         flow_min_speed: float = 0.2,
         flow_min_distance: float = 0.8,
         flow_min_angle_deg: float = 30.0,
+        background_update: bool = True,
+        background_plates: str = "initial",
+        light_every: int = 1,
+        light_confirm: int = 2,
+        rebuild_margin_m: float = 0.15,
+        rebuild_max_s: float = 1.0,
+        max_foreground: float = 0.25,
         accel_std: float = 5.0,
         smoothing: float = 1.0,
         fg_min_difference: float = 24.0,
@@ -204,12 +220,20 @@ class ReferenceTracker(Tracker):
         self.fusion = fusion
         self.w_colour = w_colour
         self.w_flow = w_flow
+        self.rule_fusion = rule_fusion
         self.fusion_rules = fusion_rules
-        self.fusion_weights = fusion_weights
+        self.lost_redetect = lost_redetect
         self.lighting_model = lighting_model
         self.flow_min_speed = flow_min_speed
         self.flow_min_distance = flow_min_distance
         self.flow_min_angle_deg = flow_min_angle_deg
+        self.background_update = background_update
+        self.background_plates = background_plates
+        self.light_every = light_every
+        self.light_confirm = light_confirm
+        self.rebuild_margin_m = rebuild_margin_m
+        self.rebuild_max_s = rebuild_max_s
+        self.max_foreground = max_foreground
         self.accel_std = accel_std
         self.smoothing = smoothing
         self.fg_min_difference = fg_min_difference
@@ -241,21 +265,46 @@ class ReferenceTracker(Tracker):
             raise UserInputError(
                 f"{where}: min_visible must be in [0, 1], got {self.min_visible!r}"
             )
-        rules = np.asarray(self.fusion_weights, dtype=np.float64)
-        if rules.shape != (4, 2) or np.any(rules < 0) or np.any(rules.sum(axis=1) <= 0):
+        if self.background_plates not in _PLATES:
             raise UserInputError(
-                f"{where}: fusion_weights must be 4 pairs (w_colour, w_flow) >= 0, not both 0, "
-                f"got {self.fusion_weights!r}"
+                f"{where}: background_plates must be one of {', '.join(_PLATES)}, "
+                f"got {self.background_plates!r}"
             )
+        for name in ("light_every", "light_confirm"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+                raise UserInputError(f"{where}: {name} must be an int >= 1, got {value!r}")
+        if not 0.0 < self.max_foreground <= 1.0:
+            raise UserInputError(
+                f"{where}: max_foreground must be in (0, 1], got {self.max_foreground!r}"
+            )
+        for name in ("rebuild_margin_m", "rebuild_max_s"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and np.isfinite(value) and value >= 0):
+                raise UserInputError(f"{where}: {name} must be a number >= 0, got {value!r}")
+
+    def _rules(self) -> Any:
+        """The §4.4 rule bank: ``fusion_rules`` or `DEFAULT_TRACKER_RULES`, validated."""
+        from .fusion import FusionRules
+
+        rules = DEFAULT_TRACKER_RULES if self.fusion_rules is None else self.fusion_rules
+        if not isinstance(rules, Mapping):
+            raise UserInputError(
+                "reference tracker: fusion_rules must be a mapping like "
+                '{"good/good": [0.8, 0.2], "good/bad": [1, 0], "bad/good": [0.3, 0.7], '
+                f'"bad/bad": [0, 0]}} or None, got {rules!r}'
+            )
+        try:
+            return FusionRules(dict(rules))
+        except UserInputError as e:
+            raise UserInputError(f"reference tracker: parameter fusion_rules: {e}") from None
 
     def _flow_used(self) -> bool:
         """Whether a reachable fusion weight of the flow cue is positive (else flow is skipped)."""
-        if not self.fusion_rules:
+        if not self.rule_fusion:
             return self.w_flow > 0
-        reachable = (
-            (0, 1, 2, 3) if self.lighting_model is not None else (0, 1)
-        )  # colour bad needs it
-        return any(self.fusion_weights[r][1] > 0 for r in reachable)
+        colour = ("good", "bad") if self.lighting_model is not None else ("good",)
+        return any(self.rules_.rules[f"{c}/{f}"][1] > 0 for c in colour for f in ("good", "bad"))
 
     def reset(self, scene: SceneInfo) -> None:
         from mhbench.trackers.common import (
@@ -269,6 +318,7 @@ class ReferenceTracker(Tracker):
         from . import appearance, likelihood, occlusion, particle_filter, preprocess
 
         self._check_params()
+        self.rules_ = self._rules()
         if not scene.tracking_area:
             raise UserInputError(
                 "reference tracker: the scene has no tracking_area polygon (scenario.yaml "
@@ -301,6 +351,7 @@ class ReferenceTracker(Tracker):
             open_px=self.fg_open_px,
             close_px=self.fg_close_px,
         )
+        self.plates_ = scene.backgrounds
         self.backgrounds_ = [
             BackgroundModel(
                 scene.backgrounds.get(n), n_median_frames=self.n_median_frames, params=fg
@@ -350,8 +401,28 @@ class ReferenceTracker(Tracker):
         self.candidates_ = np.zeros((0, 2))
         self.candidate_hits_ = np.zeros(0, dtype=np.int64)
         self.next_id_ = 0
+        # background update under light changes (§4.3): per camera, the last lighting
+        # class, a change detector and a rebuilder; the plates are narrowed to the first
+        # frame's at the first step when background_plates is "initial"
+        from .background_update import BackgroundRebuilder, LightChangeDetector
+
+        self.light_classes_: list[str] | None = None
+        self.light_detector_ = LightChangeDetector(confirm=self.light_confirm)
+        self.rebuilders_ = [BackgroundRebuilder() for _ in cams]
+        self.rebuild_frames_ = np.zeros(len(cams), dtype=np.int64)
+        self.known_background_: list[np.ndarray | None] = [None] * len(cams)
+        self.relit_: list[np.ndarray | None] = [None] * len(cams)
+        self.frames_seen_ = 0
+        self.lost_ = np.zeros(0, dtype=bool)
+        self.module_seconds_: dict[str, float] = {}
 
     # ---- per frame
+
+    def _tick(self, module: str, since: float) -> float:
+        """Add the time since ``since`` to ``module`` in ``module_seconds_``; returns now."""
+        now = time.perf_counter()
+        self.module_seconds_[module] = self.module_seconds_.get(module, 0.0) + now - since
+        return now
 
     def step(self, frame: MultiViewFrame) -> list[TrackedTarget]:
         from mhbench.trackers.common import associate, detect_on_floor
@@ -364,10 +435,47 @@ class ReferenceTracker(Tracker):
             raise UserInputError(
                 f"reference tracker: frame {frame.index} has no image of camera(s) {missing}"
             )
+        self.module_seconds_ = {}
+        t = time.perf_counter()
         images = [frame.images[n] for n in self.camera_names_]
-        masks = [bg.apply(img) for bg, img in zip(self.backgrounds_, images, strict=True)]
+        if self.frames_seen_ == 0 and self.background_plates == "initial":
+            for name, bg, img in zip(self.camera_names_, self.backgrounds_, images, strict=True):
+                state = bg.plate_state(img)  # the empty scene as the first frame is lit
+                if state is not None:
+                    bg.set_background(self.plates_[name][state])
+                    self.known_background_[self.camera_names_.index(name)] = self.plates_[name][
+                        state
+                    ]
+        self.frames_seen_ += 1
+        self._watch_lighting(images)
+        t = self._tick("lighting", t)
+        rebuilding = np.array([r.active for r in self.rebuilders_])
+        masks: list[np.ndarray | None] = [
+            None if busy else bg.apply(img)
+            for bg, img, busy in zip(self.backgrounds_, images, rebuilding, strict=True)
+        ]
+        # a camera whose mask is mostly foreground sees a light its reference does not
+        # fit (a change the classifier missed, a flicker): with background_update on it
+        # rebuilds like on a class change; either way it sits the detection scan out
+        unfit = np.array([m is not None and m.mean() > self.max_foreground for m in masks])
+        if self.background_update and unfit.any():
+            occupied = self._target_regions(images, self.rebuild_margin_m)
+            for c in np.flatnonzero(unfit):
+                self._start_rebuild(c, images[c], occupied[c])
+                masks[c] = None
+            rebuilding |= unfit
+            unfit[:] = False
+        t = self._tick("foreground", t)
         views = self.pre_(images)
-        cue_masks = masks if self.foreground_cues else [None] * len(images)
+        t = self._tick("flow", t)
+        if rebuilding.any() or unfit.any():  # the local masks of §4.3 around the targets
+            for c in np.flatnonzero(unfit):
+                masks[c] = None
+            full = self._local_masks(images, masks)
+            t = self._tick("background_update", t)
+        else:
+            full = [m for m in masks if m is not None]
+        cue_masks = full if self.foreground_cues else [None] * len(images)
         cues = [
             CameraCues(
                 BinnedImage.from_bgr(img, self.hist_, m),
@@ -377,9 +485,19 @@ class ReferenceTracker(Tracker):
             )
             for img, v, m in zip(images, views, cue_masks, strict=True)
         ]
-        estimate = self._track(images, cues)
+        t = self._tick("cues", t)
+        estimate = self._track(cues)
+        t = time.perf_counter()
+        if rebuilding.any():
+            self._rebuild(images)
+            t = self._tick("background_update", t)
+        usable = ~rebuilding & ~unfit
+        if usable.sum() < self.min_cameras:
+            # detection suspended (§4.3): too few cameras with a background that fits the
+            # light for the scan; the targets keep their support until it resumes
+            return self._report()
         det = detect_on_floor(
-            masks,
+            full,
             self.projection_,
             self.grid_,
             self.occupancy_threshold,
@@ -387,11 +505,15 @@ class ReferenceTracker(Tracker):
             self.min_separation_m,
             self.explained_,
             min_free=self.min_free,
+            excluded=None
+            if usable.all()
+            else [np.full_like(m, not u) for m, u in zip(full, usable, strict=True)],
         )
         a = associate(estimate[:, :2], det.xy, self.gate_m)
         self.misses_ += 1
         self.misses_[a.matches[:, 0]] = 0
         self.score_[a.matches[:, 0]] = det.score[a.matches[:, 1]]
+        self._redetect(a.matches, det.xy)
         drop = self.misses_ > self.max_misses
         if len(estimate) > 1:  # two filters on one person: the younger one goes
             gap = np.hypot(*(estimate[:, None, :2] - estimate[None, :, :2]).transpose(2, 0, 1))
@@ -405,9 +527,152 @@ class ReferenceTracker(Tracker):
             gap = np.hypot(*(free[:, None, :] - estimate[None, :, :2]).transpose(2, 0, 1))
             free = free[gap.min(axis=1) >= self.min_separation_m]
         self._births(free, cues)
+        self._tick("detection", t)
         return self._report()
 
-    def _track(self, images: list[np.ndarray], cues: list[Any]) -> np.ndarray:
+    def _watch_lighting(self, images: list[np.ndarray]) -> None:
+        """Classify each camera's lighting (every ``light_every`` frames, §4.1-4.2) and, with
+        ``background_update`` on, start a camera's background rebuild on a change (§4.3)."""
+        if self.lighting_ is None:
+            return
+        if self.light_classes_ is None or (self.frames_seen_ - 1) % self.light_every == 0:
+            self.light_classes_ = [str(self.lighting_.predict(img)[0]) for img in images]
+            changed = self.light_detector_.update(self.light_classes_)
+            if self.background_update:
+                occupied = self._target_regions(images, self.rebuild_margin_m)
+                for c in np.flatnonzero(changed):
+                    self._start_rebuild(c, images[c], occupied[c])
+
+    def _target_regions(
+        self, images: list[np.ndarray], margin_m: float, ahead_s: float = 0.0
+    ) -> list[np.ndarray]:
+        """Per camera the (H, W) bool union of the targets' image regions (Eq. 11), of their
+        boxes grown by ``margin_m`` on every side, at the filters' estimates moved on by
+        their velocity for ``ahead_s`` seconds."""
+        import cv2
+
+        from .occlusion import occlusion_test
+
+        if not self.bank_.ids:
+            return [np.zeros(img.shape[:2], dtype=bool) for img in images]
+        state = self.bank_.estimate()
+        centres = state[:, :3] + ahead_s * state[:, 3:6]
+        occ = occlusion_test(
+            self.cameras_, centres, self.size_ + 2.0 * margin_m, None, self.occlusion_
+        )
+        return [
+            cv2.resize(
+                (lab >= 0).astype(np.uint8),
+                (img.shape[1], img.shape[0]),
+                interpolation=cv2.INTER_NEAREST,
+            ).astype(bool)
+            for lab, img in zip(occ.labels, images, strict=True)
+        ]
+
+    def _local_masks(
+        self, images: list[np.ndarray], masks: list[np.ndarray | None]
+    ) -> list[np.ndarray]:
+        """The foreground of the rebuilding cameras (None in ``masks``): the targets' regions
+        at the predicted positions, grown by ``rebuild_margin_m`` (`background_update.local_mask`
+        adds a pixel for the rasterisation at the occlusion test's scale)."""
+        from .background_update import local_mask
+
+        regions = self._target_regions(images, self.rebuild_margin_m, ahead_s=self.dt_)
+        return [
+            local_mask(r, 1).astype(np.uint8) if m is None else m
+            for r, m in zip(regions, masks, strict=True)
+        ]
+
+    def _start_rebuild(self, c: int, image: np.ndarray, occupied: np.ndarray) -> None:
+        """Eq. 12-13 in camera ``c``; ``occupied`` also takes what differs from the
+        relit previous background (`_relit`): people no filter covers yet."""
+        self.relit_[c] = self._relit(c, image, occupied)
+        self.rebuilders_[c].start(image, occupied | self._unexplained(c, image))
+        self.rebuild_frames_[c] = 0
+
+    def _relit(self, c: int, image: np.ndarray, occupied: np.ndarray) -> np.ndarray | None:
+        """The first known empty background of camera ``c`` (the initial plate, else the
+        first rebuilt one; relighting a rebuilt image would carry its flaws on) under
+        the new light: times a smooth
+        per-channel gain field new / old measured outside ``occupied`` (normalised box
+        filter an eighth of the image wide); None where no previous one is known."""
+        import cv2
+
+        old = self.known_background_[c]
+        if old is None:
+            return None
+        free = (~occupied).astype(np.float32)
+        ratio = (image.astype(np.float32) + 1.0) / (old.astype(np.float32) + 1.0)
+        size = max(3, image.shape[1] // 8) | 1
+        weight = cv2.boxFilter(free, -1, (size, size), normalize=False)
+        field = cv2.boxFilter(ratio * free[..., None], -1, (size, size), normalize=False)
+        gain = field / np.maximum(weight, 1e-6)[..., None]
+        gain[weight < 1e-3] = np.median(ratio[free > 0], axis=0) if free.any() else 1.0
+        return np.clip(old * gain, 0, 255).round().astype(np.uint8)
+
+    def _unexplained(self, c: int, image: np.ndarray) -> np.ndarray:
+        """(H, W) bool: foreground of ``image`` against the relit background of camera ``c``
+        (nothing where there is none), grown by a few pixels."""
+        from mhbench.trackers.common import foreground_mask
+
+        from .background_update import local_mask
+
+        relit = self.relit_[c]
+        if relit is None:
+            return np.zeros(image.shape[:2], dtype=bool)
+        fg = foreground_mask(image, relit, self.backgrounds_[c].params).astype(bool)
+        return local_mask(fg, max(1, image.shape[1] // 80))
+
+    def _rebuild(self, images: list[np.ndarray]) -> None:
+        """Eq. 14-16 in every rebuilding camera; a complete (or timed-out) reference image
+        goes into the camera's background model and its detection resumes."""
+        occupied = self._target_regions(images, self.rebuild_margin_m)
+        limit = max(1, round(self.rebuild_max_s / self.dt_))
+        for c, rebuilder in enumerate(self.rebuilders_):
+            if not rebuilder.active:
+                continue
+            self.rebuild_frames_[c] += 1
+            done = rebuilder.update(images[c], occupied[c] | self._unexplained(c, images[c]))
+            if not done and self.rebuild_frames_[c] < limit:
+                continue
+            assert rebuilder.reference is not None and rebuilder.covered is not None
+            reference, covered = rebuilder.reference, rebuilder.covered
+            if not done:  # still occupied after rebuild_max_s: fill the rest (see _fill)
+                reference[~covered] = self._fill(c, images[c], covered, occupied[c])
+            self.backgrounds_[c].set_background(reference)
+            if self.known_background_[c] is None:  # else keep the cleaner first plate
+                self.known_background_[c] = reference.copy()
+            rebuilder.covered[:] = True  # idle
+
+    def _fill(
+        self, c: int, image: np.ndarray, covered: np.ndarray, occupied: np.ndarray
+    ) -> np.ndarray:
+        """Pixels (n, 3) uint8 for the part of camera ``c``'s image a rebuild did not cover:
+        inside the targets' regions ``occupied`` the relit previous background (the
+        current image where none is known), elsewhere the current image (light the
+        relit one does not explain, e.g. a steep gradient near a lamp)."""
+        relit = self.relit_[c]
+        out = image.copy()
+        if relit is not None:
+            out[occupied] = relit[occupied]
+        return out[~covered]
+
+    def _redetect(self, matches: np.ndarray, xy: np.ndarray) -> None:
+        """Re-detection of lost targets (§4.4): a lost target's filter restarts around the
+        detection it is matched to, keeping its id."""
+        if not self.lost_redetect or not self.lost_.any():
+            return
+        z = self.box_height_m / 2.0
+        for k, d in matches:
+            if not self.lost_[k]:
+                continue
+            n = self.bank_.states.shape[1]
+            centre = np.array([xy[d, 0], xy[d, 1], z, 0.0, 0.0, 0.0])
+            std = np.array([0.1, 0.1, 0.0, 0.3, 0.3, 0.0])
+            self.bank_.states[k] = centre + self.rng_.standard_normal((n, 6)) * std
+            self.bank_.weights[k] = 1.0 / n
+
+    def _track(self, cues: list[Any]) -> np.ndarray:
         """Predict, weigh, estimate, resample every filter; update the references."""
         from .appearance import update_references
         from .likelihood import evaluate
@@ -415,10 +680,13 @@ class ReferenceTracker(Tracker):
         bank = self.bank_
         if not bank.ids:
             return np.zeros((0, 6))
+        t = time.perf_counter()
         bank.predict(self.dt_, self.rng_)
         predicted = bank.estimate()
         occ = self._occlusion(predicted[:, :3])
-        w_colour, w_flow = self._fusion_weights(images, predicted, occ)
+        t = self._tick("occlusion", t)
+        w_colour, w_flow = self._fusion_weights(predicted, occ)
+        t = self._tick("fusion", t)
         res = evaluate(
             self.cameras_,
             cues,
@@ -435,9 +703,11 @@ class ReferenceTracker(Tracker):
         bank.update(res.log_global)
         estimate = bank.estimate()
         bank.resample(self.rng_)
+        t = self._tick("likelihood", t)
         # the occlusion test again at the estimates: taking the predictions' instead
         # (a few centimetres away) cost 0.015 in MOTA on paper-five-targets
         seen = self._occlusion(estimate[:, :3])
+        t = self._tick("occlusion", t)
         observed = self._histograms(cues, seen.rects)
         self.reference_, self.valid_ = update_references(
             self.reference_,
@@ -447,6 +717,7 @@ class ReferenceTracker(Tracker):
             rate=self.appearance_rate,
             min_visible=self.min_visible,
         )
+        self._tick("appearance", t)
         return estimate
 
     def _occlusion(self, centres: np.ndarray) -> Any:
@@ -464,32 +735,33 @@ class ReferenceTracker(Tracker):
         """(T, C, L) appearance vectors of the targets' regions (T, C, 4)."""
         return np.stack([c.image.histograms(rects[:, m]) for m, c in enumerate(cues)], axis=1)
 
-    def _fusion_weights(
-        self, images: list[np.ndarray], states: np.ndarray, occ: Any
-    ) -> tuple[np.ndarray, np.ndarray]:
-        """Eq. 9 weights (T,), (T,): the §4.4 rule bank, or the fixed weights."""
+    def _fusion_weights(self, states: np.ndarray, occ: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Eq. 9 weights (T,), (T,): the §4.4 rule bank (Eq. 17-18), or the fixed weights.
+
+        Sets ``lost_`` where the bank gives both cues weight 0 (the target is lost).
+        """
+        from .fusion import GOOD, FlowUsability, colour_usability, flow_usability
+
         T = len(states)
-        if not self.fusion_rules:
+        if not self.rule_fusion:
+            self.lost_ = np.zeros(T, dtype=bool)
             return np.full(T, float(self.w_colour)), np.full(T, float(self.w_flow))
-        colour_ok = np.ones(T, dtype=bool)
-        if self.lighting_ is not None:
-            good = np.array([self.lighting_.predict(img)[0] == "good" for img in images])
-            seen = occ.weight > 0.0
-            n_seen = seen.sum(axis=1)
-            colour_ok = (seen & good[None, :]).sum(axis=1) * 2 >= np.maximum(n_seen, 1)
-        xy, v = states[:, :2], states[:, 3:5]
-        speed = np.hypot(v[:, 0], v[:, 1])
-        flow_ok = speed >= self.flow_min_speed
-        if T > 1:
-            heading = np.arctan2(v[:, 1], v[:, 0])
-            near = np.hypot(*(xy[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
-            turn = np.abs(np.angle(np.exp(1j * (heading[:, None] - heading[None, :]))))
-            alike = (near < self.flow_min_distance) & (turn < np.radians(self.flow_min_angle_deg))
-            np.fill_diagonal(alike, False)
-            flow_ok &= ~alike.any(axis=1)
-        rules = np.asarray(self.fusion_weights, dtype=np.float64)
-        rule = np.where(colour_ok, np.where(flow_ok, 0, 1), np.where(flow_ok, 2, 3))
-        return rules[rule, 0], rules[rule, 1]
+        if self.light_classes_ is None:  # no classifier: colour always usable
+            colour = np.full(T, GOOD)
+        else:
+            colour = colour_usability(np.asarray(self.light_classes_), occ.weight)
+        thresholds = FlowUsability(
+            v_st=self.flow_min_speed,
+            d_min=self.flow_min_distance,
+            theta_min=float(np.radians(self.flow_min_angle_deg)),
+        )
+        flow = flow_usability(states[:, :2], states[:, 3:5], thresholds)
+        self.lost_ = self.rules_.lost(colour, flow)
+        w_colour, w_flow = self.rules_.weights(colour, flow)
+        if not self.lost_redetect:  # a lost target keeps the colour cue instead
+            w_colour = np.where(self.lost_, 1.0, w_colour)
+            self.lost_[:] = False
+        return w_colour, w_flow
 
     def _births(self, free: np.ndarray, cues: list[Any]) -> None:
         """Candidates from unexplained detections; those seen ``n_init`` frames become targets."""
@@ -514,6 +786,7 @@ class ReferenceTracker(Tracker):
             self.valid_ = np.concatenate([self.valid_, np.zeros((1, n_cams), dtype=bool)])
             self.misses_ = np.concatenate([self.misses_, np.zeros(1, dtype=np.int64)])
             self.score_ = np.concatenate([self.score_, np.zeros(1)])
+            self.lost_ = np.concatenate([self.lost_, np.zeros(1, dtype=bool)])
         if born.any():  # first references, from the views the newcomers are seen in unoccluded
             seen = self._occlusion(self.bank_.estimate()[:, :3])
             observed = self._histograms(cues, seen.rects)
@@ -537,6 +810,7 @@ class ReferenceTracker(Tracker):
         self.valid_ = np.delete(self.valid_, k, axis=0)
         self.misses_ = np.delete(self.misses_, k)
         self.score_ = np.delete(self.score_, k)
+        self.lost_ = np.delete(self.lost_, k)
 
     def _report(self) -> list[TrackedTarget]:
         if not self.bank_.ids:
