@@ -166,7 +166,7 @@ class ReferenceTracker(Tracker):
         rule_fusion: bool = True,
         fusion_rules: Mapping[str, Sequence[float]] | None = None,
         lost_redetect: bool = True,
-        lighting_model: str | None = None,
+        lighting_model: str | None = "default",
         flow_min_speed: float = 0.2,
         flow_min_distance: float = 0.8,
         flow_min_angle_deg: float = 30.0,
