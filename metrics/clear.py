@@ -19,7 +19,7 @@ own way, so its IDSW and Frag may differ (not compared here).
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -83,84 +83,130 @@ class ClearResult:
         return self.tp / max(1.0, self.tp + self.fp)
 
 
-def _frame_matches(seq: SequenceData) -> Iterator[tuple[np.ndarray, np.ndarray]]:
-    """Per frame, the matched (row indices into ``gt_ids[t]``, column indices into
-    ``tracker_ids[t]``) under TrackEval's CLEAR rules (see the module docstring)."""
-    none = np.zeros(0, dtype=np.int64)
-    prev_frame = np.full(seq.num_gt_ids, np.nan)  # previous frame with predictions
-    for g, k, sim in zip(seq.gt_ids, seq.tracker_ids, seq.similarity, strict=True):
-        if len(g) == 0 or len(k) == 0:
-            yield none, none
+def _match_rows(seq: SequenceData) -> np.ndarray:
+    """(num_gt_dets,) int: the predicted row (index into ``seq.pairs.tracker_id``) matched
+    to every ground-truth row under TrackEval's rules, -1 where none.
+
+    TrackEval solves one assignment per frame. Most frames need none: a pair that is the
+    only candidate (similarity >= 0.5 - eps) of both its rows is always matched, and so
+    is a candidate that continues the previous frame's match (its bonus of 1000 beats any
+    similarity gain while a frame has fewer than 1000 rows a side; continuing pairs never
+    conflict, since the previous frame's matches are one-to-one). Only a frame where
+    such rules leave a real choice gets TrackEval's Hungarian solve of the whole frame.
+    """
+    p = seq.pairs
+    n_frames, n_ids = seq.num_frames, max(1, seq.num_gt_ids)
+    match = np.full(len(p.gt_id), -1, dtype=np.int64)
+    cand = np.flatnonzero(p.similarity >= THRESHOLD - _EPS)
+    cg, ct = p.gt_row[cand], p.tracker_row[cand]
+    single = (np.bincount(cg, minlength=len(p.gt_id))[cg] == 1) & (
+        np.bincount(ct, minlength=len(p.tracker_id))[ct] == 1
+    )
+    match[cg[single]] = ct[single]
+    g0 = np.searchsorted(p.gt_frame, np.arange(n_frames + 1))
+    k0 = np.searchsorted(p.tracker_frame, np.arange(n_frames + 1))
+    both = np.flatnonzero((np.diff(g0) > 0) & (np.diff(k0) > 0))
+    previous = np.full(n_frames, -1, dtype=np.int64)  # last frame with rows on both sides
+    previous[both[1:]] = both[:-1]
+    # the row of the same ground-truth id in the previous frame, via a sorted key
+    key = p.gt_frame * n_ids + p.gt_id
+    choice = np.flatnonzero(~single)  # candidates that share a row, in frame order
+    frame_of = p.gt_frame[cg[choice]]
+    want = previous[frame_of] * n_ids + p.gt_id[cg[choice]]
+    at = np.minimum(np.searchsorted(key, want), len(key) - 1)
+    before = np.where((previous[frame_of] >= 0) & (key[at] == want), at, -1)
+    spans = np.searchsorted(frame_of, np.arange(n_frames + 1))
+    for t in np.unique(frame_of):
+        lo, hi = spans[t], spans[t + 1]
+        rows, cols, prev = cg[choice[lo:hi]], ct[choice[lo:hi]], before[lo:hi]
+        match[rows] = -1
+        kept = (prev >= 0) & (match[np.maximum(prev, 0)] >= 0)
+        kept &= p.tracker_id[match[np.maximum(prev, 0)]] == p.tracker_id[cols]
+        match[rows[kept]] = cols[kept]
+        free = ~kept & ~np.isin(rows, rows[kept]) & ~np.isin(cols, cols[kept])
+        fr, fc = rows[free], cols[free]
+        if len(np.unique(fr)) == len(fr) and len(np.unique(fc)) == len(fc):
+            match[fr] = fc
             continue
-        score = 1000.0 * (k[None, :] == prev_frame[g][:, None]) + sim
-        score[sim < THRESHOLD - _EPS] = 0.0
-        rows, cols = linear_sum_assignment(-score)
-        ok = score[rows, cols] > _EPS
-        rows, cols = rows[ok], cols[ok]
-        prev_frame[:] = np.nan
-        prev_frame[g[rows]] = k[cols]
-        yield rows, cols
+        _solve_frame(seq, t, match, g0, k0, int(previous[t]))
+    return match
+
+
+def _solve_frame(
+    seq: SequenceData, t: int, match: np.ndarray, g0: np.ndarray, k0: np.ndarray, prev: int
+) -> None:
+    """TrackEval's assignment of frame ``t`` on ``1000 * continues + similarity``, into
+    ``match``; ``prev``: the previous frame with rows on both sides (-1: none)."""
+    p = seq.pairs
+    g, k, sim = seq.gt_ids[t], seq.tracker_ids[t], seq.similarity[t]
+    last = np.full(max(1, seq.num_gt_ids), -1, dtype=np.int64)
+    if prev >= 0:
+        rows = np.arange(g0[prev], g0[prev + 1])
+        hit = match[rows] >= 0
+        last[p.gt_id[rows[hit]]] = p.tracker_id[match[rows[hit]]]
+    score = 1000.0 * (k[None, :] == last[g][:, None]) + sim
+    score[sim < THRESHOLD - _EPS] = 0.0
+    rr, cc = linear_sum_assignment(-score)
+    ok = score[rr, cc] > _EPS
+    match[g0[t] : g0[t + 1]] = -1
+    match[g0[t] + rr[ok]] = k0[t] + cc[ok]
 
 
 def clear_matches(seq: SequenceData) -> tuple[np.ndarray, ...]:
     """The CLEAR matching of every frame: ``matches[t]`` (m, 2) int, pairs of (index into
     ``seq.gt_ids[t]``, index into ``seq.tracker_ids[t]``); what the occlusion-recovery and
     lighting metrics read (ids: ``seq.gt_ids[t][matches[t][:, 0]]``)."""
-    return tuple(np.stack([rows, cols], axis=1) for rows, cols in _frame_matches(seq))
+    p = seq.pairs
+    match = _match_rows(seq)
+    g0 = np.searchsorted(p.gt_frame, np.arange(seq.num_frames + 1))
+    k0 = np.searchsorted(p.tracker_frame, np.arange(seq.num_frames + 1))
+    rows = np.flatnonzero(match >= 0)
+    frames = p.gt_frame[rows]
+    pairs = np.stack([rows - g0[frames], match[rows] - k0[frames]], axis=1)
+    spans = np.searchsorted(frames, np.arange(seq.num_frames + 1))
+    return tuple(pairs[spans[t] : spans[t + 1]] for t in range(seq.num_frames))
 
 
 def clear(seq: SequenceData) -> ClearResult:
     """CLEAR MOT counts of one sequence."""
     n = seq.num_gt_ids
-    tp = fn = fp = idsw = 0
-    motp_sum = 0.0
-    present = np.zeros(n)
-    matched = np.zeros(n)
-    starts = np.zeros(n)
-    last_match = np.full(n, np.nan)  # any frame before: for IDSW
-    tracked = np.zeros(n, dtype=bool)  # matched in the previous frame with predictions: Frag
-    if seq.num_tracker_dets == 0 or seq.num_gt_dets == 0:
-        return ClearResult(
-            0,
-            seq.num_gt_dets,
-            seq.num_tracker_dets,
-            0,
-            0,
-            0,
-            n if seq.num_gt_dets else 0,
-            0,
-            0.0,
-            seq.num_frames,
-            seq.threshold_m,
-        )
-    frames = zip(_frame_matches(seq), seq.gt_ids, seq.tracker_ids, seq.similarity, strict=True)
-    for (rows, cols), g, k, sim in frames:
-        if len(g) == 0:
-            fp += len(k)
-            continue
-        present[g] += 1
-        if len(k) == 0:
-            fn += len(g)
-            continue
-        gm, km = g[rows], k[cols]
-        before = last_match[gm]
-        idsw += int(np.sum(~np.isnan(before) & (km != before)))
-        matched[gm] += 1
-        last_match[gm] = km
-        starts[gm] += ~tracked[gm]
-        tracked[:] = False
-        tracked[gm] = True
-        tp += len(gm)
-        fn += len(g) - len(gm)
-        fp += len(k) - len(gm)
-        motp_sum += float(np.sum(sim[rows, cols])) if len(gm) else 0.0
+    n_gt, n_tr = seq.num_gt_dets, seq.num_tracker_dets
+    if n_tr == 0 or n_gt == 0:
+        ml = n if n_gt else 0
+        return ClearResult(0, n_gt, n_tr, 0, 0, 0, ml, 0, 0.0, seq.num_frames, seq.threshold_m)
+    p = seq.pairs
+    match = _match_rows(seq)
+    rows = np.flatnonzero(match >= 0)
+    tp = len(rows)
+    # similarity of each match: look the (gt row, tracker row) pair up among the pairs
+    pair_key = p.gt_row * n_tr + p.tracker_row
+    motp_sum = float(p.similarity[np.searchsorted(pair_key, rows * n_tr + match[rows])].sum())
+    gid, tid, frame = p.gt_id[rows], p.tracker_id[match[rows]], p.gt_frame[rows]
+    order = np.lexsort((frame, gid))  # by id, then frame: IDSW against the last match
+    gs, ts = gid[order], tid[order]
+    idsw = int(np.sum((gs[1:] == gs[:-1]) & (ts[1:] != ts[:-1])))
+    # Frag: a match starts a run unless the id was matched in the previous frame with
+    # rows on both sides (frames with ground truth only or predictions only are skipped)
+    g0 = np.searchsorted(p.gt_frame, np.arange(seq.num_frames + 1))
+    k0 = np.searchsorted(p.tracker_frame, np.arange(seq.num_frames + 1))
+    both = np.flatnonzero((np.diff(g0) > 0) & (np.diff(k0) > 0))
+    previous = np.full(seq.num_frames, -1, dtype=np.int64)
+    previous[both[1:]] = both[:-1]
+    matched_key = np.sort(frame * n + gid)
+    want = previous[frame] * n + gid
+    at = np.minimum(np.searchsorted(matched_key, want), len(matched_key) - 1)
+    continued = (previous[frame] >= 0) & (matched_key[at] == want)
+    starts = np.bincount(gid[~continued], minlength=n)
+    present = np.bincount(p.gt_id, minlength=n)
+    matched = np.bincount(gid, minlength=n)
     ratio = matched[present > 0] / present[present > 0]
     mt = int(np.sum(ratio > 0.8))
     pt = int(np.sum(ratio >= 0.2)) - mt
     frag = int(np.sum(starts[starts > 0] - 1))
     return ClearResult(
-        tp, fn, fp, idsw, mt, pt, n - mt - pt, frag, motp_sum, seq.num_frames, seq.threshold_m
-    )
+        tp, n_gt - tp, n_tr - tp, idsw, mt, pt, n - mt - pt, frag, motp_sum,
+        seq.num_frames, seq.threshold_m,
+    )  # fmt: skip
 
 
 def combine_clear(results: Iterable[ClearResult]) -> ClearResult:
