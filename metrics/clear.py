@@ -115,41 +115,57 @@ def _match_rows(seq: SequenceData) -> np.ndarray:
     want = previous[frame_of] * n_ids + p.gt_id[cg[choice]]
     at = np.minimum(np.searchsorted(key, want), len(key) - 1)
     before = np.where((previous[frame_of] >= 0) & (key[at] == want), at, -1)
-    spans = np.searchsorted(frame_of, np.arange(n_frames + 1))
-    for t in np.unique(frame_of):
-        lo, hi = spans[t], spans[t + 1]
-        rows, cols, prev = cg[choice[lo:hi]], ct[choice[lo:hi]], before[lo:hi]
-        match[rows] = -1
-        kept = (prev >= 0) & (match[np.maximum(prev, 0)] >= 0)
-        kept &= p.tracker_id[match[np.maximum(prev, 0)]] == p.tracker_id[cols]
-        match[rows[kept]] = cols[kept]
-        free = ~kept & ~np.isin(rows, rows[kept]) & ~np.isin(cols, cols[kept])
-        fr, fc = rows[free], cols[free]
-        if len(np.unique(fr)) == len(fr) and len(np.unique(fc)) == len(fc):
-            match[fr] = fc
+    # Python lists from here: the frames are small, and numpy's per-call cost dominates
+    rows_l, cols_l, prev_l = cg[choice].tolist(), ct[choice].tolist(), before.tolist()
+    tracker_id = p.tracker_id.tolist()
+    m = match.tolist()
+    spans = np.searchsorted(frame_of, np.arange(n_frames + 1)).tolist()
+    for t in np.unique(frame_of).tolist():
+        span = range(spans[t], spans[t + 1])
+        for c in span:
+            m[rows_l[c]] = -1
+        used_rows, used_cols, free = set(), set(), []
+        for c in span:  # continuing the previous frame's match: always matched
+            r, q = rows_l[c], prev_l[c]
+            if q >= 0 and m[q] >= 0 and tracker_id[m[q]] == tracker_id[cols_l[c]]:
+                m[r] = cols_l[c]
+                used_rows.add(r)
+                used_cols.add(cols_l[c])
+            else:
+                free.append(c)
+        free = [c for c in free if rows_l[c] not in used_rows and cols_l[c] not in used_cols]
+        free_rows = [rows_l[c] for c in free]
+        free_cols = [cols_l[c] for c in free]
+        if len(set(free_rows)) == len(free_rows) and len(set(free_cols)) == len(free_cols):
+            for r, q in zip(free_rows, free_cols, strict=True):
+                m[r] = q
             continue
-        _solve_frame(seq, t, match, g0, k0, int(previous[t]))
+        _solve_frame(seq, t, m, g0, k0, int(previous[t]))  # a real choice
+    match[:] = m
     return match
 
 
 def _solve_frame(
-    seq: SequenceData, t: int, match: np.ndarray, g0: np.ndarray, k0: np.ndarray, prev: int
+    seq: SequenceData, t: int, match: list[int], g0: np.ndarray, k0: np.ndarray, prev: int
 ) -> None:
     """TrackEval's assignment of frame ``t`` on ``1000 * continues + similarity``, into
-    ``match``; ``prev``: the previous frame with rows on both sides (-1: none)."""
+    ``match`` (a list over ground-truth rows); ``prev``: the previous frame with rows on
+    both sides (-1: none)."""
     p = seq.pairs
     g, k, sim = seq.gt_ids[t], seq.tracker_ids[t], seq.similarity[t]
     last = np.full(max(1, seq.num_gt_ids), -1, dtype=np.int64)
     if prev >= 0:
-        rows = np.arange(g0[prev], g0[prev + 1])
-        hit = match[rows] >= 0
-        last[p.gt_id[rows[hit]]] = p.tracker_id[match[rows[hit]]]
+        for r in range(int(g0[prev]), int(g0[prev + 1])):
+            if match[r] >= 0:
+                last[p.gt_id[r]] = p.tracker_id[match[r]]
     score = 1000.0 * (k[None, :] == last[g][:, None]) + sim
     score[sim < THRESHOLD - _EPS] = 0.0
     rr, cc = linear_sum_assignment(-score)
     ok = score[rr, cc] > _EPS
-    match[g0[t] : g0[t + 1]] = -1
-    match[g0[t] + rr[ok]] = k0[t] + cc[ok]
+    for r in range(int(g0[t]), int(g0[t + 1])):
+        match[r] = -1
+    for r, c in zip((g0[t] + rr[ok]).tolist(), (k0[t] + cc[ok]).tolist(), strict=True):
+        match[r] = c
 
 
 def clear_matches(seq: SequenceData) -> tuple[np.ndarray, ...]:
