@@ -115,13 +115,42 @@ def _match_rows(seq: SequenceData) -> np.ndarray:
     want = previous[frame_of] * n_ids + p.gt_id[cg[choice]]
     at = np.minimum(np.searchsorted(key, want), len(key) - 1)
     before = np.where((previous[frame_of] >= 0) & (key[at] == want), at, -1)
-    # Python lists from here: the frames are small, and numpy's per-call cost dominates
-    rows_l, cols_l, prev_l = cg[choice].tolist(), ct[choice].tolist(), before.tolist()
-    tracker_id = p.tracker_id.tolist()
-    m = match.tolist()
-    spans = np.searchsorted(frame_of, np.arange(n_frames + 1)).tolist()
-    for t in np.unique(frame_of).tolist():
-        span = range(spans[t], spans[t + 1])
+    frames = np.unique(frame_of)
+    spans = np.searchsorted(frame_of, np.arange(n_frames + 1))
+    for lo in range(0, len(frames), _CHUNK):
+        _resolve_chunk(seq, frames[lo : lo + _CHUNK], spans, cg[choice], ct[choice], before,
+                       match, g0, k0, previous)  # fmt: skip
+    return match
+
+
+_CHUNK = 512
+"""Frames resolved per batch of Python lists (bounds their memory)."""
+
+
+def _resolve_chunk(
+    seq: SequenceData,
+    frames: np.ndarray,
+    spans: np.ndarray,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    before: np.ndarray,
+    match: np.ndarray,
+    g0: np.ndarray,
+    k0: np.ndarray,
+    previous: np.ndarray,
+) -> None:
+    """Match the shared candidates of ``frames`` (increasing) into ``match``. Python lists
+    over the chunk's rows: the frames are small and numpy's per-call cost dominates."""
+    first, last = int(frames[0]), int(frames[-1])
+    start = int(previous[first]) if previous[first] >= 0 else first
+    r0, k_0 = int(g0[start]), int(k0[start])  # local lists cover frames start..last
+    m = (match[r0 : g0[last + 1]] - k_0).tolist()  # local tracker row, negative: none
+    tracker_id = seq.pairs.tracker_id[k_0 : k0[last + 1]].tolist()
+    c0, c1 = int(spans[first]), int(spans[last + 1])
+    rows_l, cols_l = (rows[c0:c1] - r0).tolist(), (cols[c0:c1] - k_0).tolist()
+    prev_l = np.where(before[c0:c1] >= 0, before[c0:c1] - r0, -1).tolist()
+    for t in frames.tolist():
+        span = range(int(spans[t]) - c0, int(spans[t + 1]) - c0)
         for c in span:
             m[rows_l[c]] = -1
         used_rows, used_cols, free = set(), set(), []
@@ -140,24 +169,25 @@ def _match_rows(seq: SequenceData) -> np.ndarray:
             for r, q in zip(free_rows, free_cols, strict=True):
                 m[r] = q
             continue
-        _solve_frame(seq, t, m, g0, k0, int(previous[t]))  # a real choice
-    match[:] = m
-    return match
+        _solve_frame(seq, t, m, g0 - r0, k0 - k_0, int(previous[t]))  # a real choice
+    local = np.asarray(m, dtype=np.int64)
+    match[r0 : g0[last + 1]] = np.where(local >= 0, local + k_0, -1)
 
 
 def _solve_frame(
     seq: SequenceData, t: int, match: list[int], g0: np.ndarray, k0: np.ndarray, prev: int
 ) -> None:
     """TrackEval's assignment of frame ``t`` on ``1000 * continues + similarity``, into
-    ``match`` (a list over ground-truth rows); ``prev``: the previous frame with rows on
-    both sides (-1: none)."""
-    p = seq.pairs
+    ``match`` (a list over ground-truth rows, of tracker rows; ``g0``/``k0``: each frame's
+    first row in those numberings); ``prev``: the previous frame with rows on both sides
+    (-1: none)."""
     g, k, sim = seq.gt_ids[t], seq.tracker_ids[t], seq.similarity[t]
     last = np.full(max(1, seq.num_gt_ids), -1, dtype=np.int64)
     if prev >= 0:
-        for r in range(int(g0[prev]), int(g0[prev + 1])):
+        g_prev, k_prev = seq.gt_ids[prev], seq.tracker_ids[prev]
+        for i, r in enumerate(range(int(g0[prev]), int(g0[prev + 1]))):
             if match[r] >= 0:
-                last[p.gt_id[r]] = p.tracker_id[match[r]]
+                last[g_prev[i]] = k_prev[match[r] - int(k0[prev])]
     score = 1000.0 * (k[None, :] == last[g][:, None]) + sim
     score[sim < THRESHOLD - _EPS] = 0.0
     rr, cc = linear_sum_assignment(-score)

@@ -4,6 +4,8 @@ ids seen once (`metric_sequences.lattice_sequence`)."""
 
 from __future__ import annotations
 
+import importlib
+
 import numpy as np
 import pytest
 from metric_sequences import lattice_sequence, trackeval_data
@@ -33,3 +35,19 @@ def test_lattice_sequences_equal_trackeval(seed: int) -> None:
     for theirs, ours in IDENTITY_FIELDS.items():
         assert getattr(got, ours) == pytest.approx(float(want[theirs]), abs=1e-9), theirs
     compare_hota(hota(seq), trackeval_metrics.HOTA().eval_sequence(data))
+
+
+@pytest.mark.parametrize("seed", range(10))
+def test_clear_resolved_in_small_chunks_equals_trackeval(
+    seed: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    clear_module = importlib.import_module("mhbench.metrics.clear")  # not the function
+    monkeypatch.setattr(clear_module, "_CHUNK", 2)  # many chunk boundaries
+    gt, pred = lattice_sequence(np.random.default_rng(100 + seed))
+    seq = prepare_sequence(gt, pred, 30)
+    want = trackeval_metrics.CLEAR({"THRESHOLD": 0.5, "PRINT_CONFIG": False}).eval_sequence(
+        trackeval_data(seq)
+    )
+    got = clear(seq)
+    for theirs, ours in CLEAR_FIELDS.items():
+        assert getattr(got, ours) == pytest.approx(float(want[theirs]), abs=1e-9), theirs
