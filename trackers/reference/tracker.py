@@ -19,17 +19,26 @@ Per frame, for the C cameras:
    candidates, and a candidate seen ``n_init`` frames in a row becomes a new
    target, with reference histograms from its unoccluded views.
 
-The modality weights of Eq. 9 come from the rule bank of §4.4 when
-``fusion_rules`` is on: the colour cue is usable where the lighting
-classifier (§4.1-4.2, `lighting`, when ``lighting_model`` is given) says
-``good`` in most of the target's visible views; the flow cue is usable when
-the target moves faster than ``flow_min_speed`` and no target within
-``flow_min_distance`` moves in nearly the same direction. The paper prints
-no weights for its rules; the defaults are ``fusion_weights``. When both
-cues are unusable the paper declares the target lost; here the filter keeps
-the colour cue and the detection support decides (a person standing still
-in bad light is not dropped). With ``fusion_rules`` off the weights are
-``w_colour`` and ``w_flow``.
+The modality weights of Eq. 9 come from the rule bank of §4.4 (`fusion`) when
+``rule_fusion`` is on: the colour cue is usable where the lighting
+classifier (§4.1-4.2, `lighting`, ``lighting_model``) says ``good`` in the
+views holding most of the target's view weight; the flow cue is usable when
+the target moves faster than ``flow_min_speed`` and no moving target within
+``flow_min_distance`` heads the same way. ``fusion_rules`` overrides the
+bank (`DEFAULT_TRACKER_RULES` when None). Both cues unusable declares the
+target lost: its filter only predicts, and the next detection that supports
+it restarts the filter there under the same id (``lost_redetect``). With
+``rule_fusion`` off the weights are ``w_colour`` and ``w_flow``.
+
+Light changes (§4.3, `background_update`): each camera's lighting class feeds
+a `LightChangeDetector`; on a change (or when a camera's mask is mostly
+foreground: a change inside one class), that camera's background is rebuilt
+by a `BackgroundRebuilder` from the pixels the targets expose while the
+targets' grown regions serve as its foreground, and installed with
+``BackgroundModel.set_background``; the detection scan leaves the camera out
+and stops while fewer than ``min_cameras`` fit. ``background_update`` off
+keeps the old reference. docs/reference-tracker.md maps every step to the
+paper and gives the measured ablations per scenario.
 
 Ablations: ``flow="none"`` or ``w_flow=0`` (no flow), ``occlusion="off"``
 (every view in frame weighs 1 and updates the appearance), ``appearance_rate
@@ -114,13 +123,23 @@ class ReferenceTracker(Tracker):
       ``aabb``) or ``off``.
     - ``colour_lambda``, ``flow_lambda``, ``likelihood_form``, ``fusion``:
       `likelihood.LikelihoodConfig`; ``w_colour``, ``w_flow``: fixed Eq. 9
-      weights when ``fusion_rules`` is off.
-    - ``fusion_rules``, ``fusion_weights``: the §4.4 rule bank, as
-      ``((colour good, flow good), (good, bad), (bad, good), (bad, bad))``
-      -> (w_colour, w_flow); ``lighting_model``: None (lighting not
+      weights when ``rule_fusion`` is off.
+    - ``rule_fusion``: the §4.4 rule bank on; ``fusion_rules``: the bank,
+      ``{"good/good": [w_colour, w_flow], "good/bad": ..., "bad/good": ...,
+      "bad/bad": ...}`` or None (`DEFAULT_TRACKER_RULES`); ``lost_redetect``:
+      a target with both cues bad restarts at its next detection (else it
+      keeps the colour cue); ``lighting_model``: None (lighting not
       classified: colour always usable), ``"default"`` (the shipped model)
       or a model file; ``flow_min_speed`` (m/s), ``flow_min_distance`` (m),
       ``flow_min_angle_deg``: the flow usability rule.
+    - ``background_update``: rebuild a camera's background on a light change
+      (§4.3); ``background_plates``: ``"initial"`` (only the plate of the
+      first frame's light, the paper's setting) or ``"all"`` (the nearest
+      plate each frame); ``light_every``: frames between classifications;
+      ``light_confirm``: frames a new class must last; ``rebuild_margin_m``:
+      growth of the target boxes for the regions and local masks;
+      ``rebuild_max_s``: longest rebuild; ``max_foreground``: foreground
+      share above which a camera's reference no longer fits the light.
     - ``accel_std``: CWNA acceleration noise in x and y, m/s²; ``smoothing``:
       exponential smoothing factor of the output, 1 = none.
     - ``fg_*``, ``n_median_frames``: the foreground test
@@ -250,8 +269,14 @@ class ReferenceTracker(Tracker):
     def _check_params(self) -> None:
         where = "reference tracker"
         if self.occlusion not in _OCCLUSION:
+            hint = (
+                " (YAML reads an unquoted off as false: write --param \"occlusion='off'\")"
+                if isinstance(self.occlusion, bool)
+                else ""
+            )
             raise UserInputError(
-                f"{where}: occlusion must be one of {', '.join(_OCCLUSION)}, got {self.occlusion!r}"
+                f"{where}: occlusion must be one of {', '.join(_OCCLUSION)}, "
+                f"got {self.occlusion!r}{hint}"
             )
         for name in ("n_init", "max_misses", "min_cameras"):
             value = getattr(self, name)
