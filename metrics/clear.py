@@ -103,23 +103,28 @@ def _match_rows(seq: SequenceData) -> np.ndarray:
         np.bincount(ct, minlength=len(p.tracker_id))[ct] == 1
     )
     match[cg[single]] = ct[single]
+    choice = np.flatnonzero(~single)  # candidates that share a row, in frame order
+    del cand, single
+    rows, cols = cg[choice], ct[choice]
+    del cg, ct, choice
     g0 = np.searchsorted(p.gt_frame, np.arange(n_frames + 1))
     k0 = np.searchsorted(p.tracker_frame, np.arange(n_frames + 1))
     both = np.flatnonzero((np.diff(g0) > 0) & (np.diff(k0) > 0))
     previous = np.full(n_frames, -1, dtype=np.int64)  # last frame with rows on both sides
     previous[both[1:]] = both[:-1]
     # the row of the same ground-truth id in the previous frame, via a sorted key
+    frame_of = p.gt_frame[rows]
+    want = previous[frame_of] * n_ids + p.gt_id[rows]
     key = p.gt_frame * n_ids + p.gt_id
-    choice = np.flatnonzero(~single)  # candidates that share a row, in frame order
-    frame_of = p.gt_frame[cg[choice]]
-    want = previous[frame_of] * n_ids + p.gt_id[cg[choice]]
     at = np.minimum(np.searchsorted(key, want), len(key) - 1)
     before = np.where((previous[frame_of] >= 0) & (key[at] == want), at, -1)
+    del want, key, at
     frames = np.unique(frame_of)
     spans = np.searchsorted(frame_of, np.arange(n_frames + 1))
+    del frame_of
     for lo in range(0, len(frames), _CHUNK):
-        _resolve_chunk(seq, frames[lo : lo + _CHUNK], spans, cg[choice], ct[choice], before,
-                       match, g0, k0, previous)  # fmt: skip
+        _resolve_chunk(seq, frames[lo : lo + _CHUNK], spans, rows, cols, before, match, g0, k0,
+                       previous)  # fmt: skip
     return match
 
 
@@ -227,6 +232,7 @@ def clear(seq: SequenceData) -> ClearResult:
     # similarity of each match: look the (gt row, tracker row) pair up among the pairs
     pair_key = p.gt_row * n_tr + p.tracker_row
     motp_sum = float(p.similarity[np.searchsorted(pair_key, rows * n_tr + match[rows])].sum())
+    del pair_key
     gid, tid, frame = p.gt_id[rows], p.tracker_id[match[rows]], p.gt_frame[rows]
     order = np.lexsort((frame, gid))  # by id, then frame: IDSW against the last match
     gs, ts = gid[order], tid[order]
