@@ -316,9 +316,12 @@ def _reset_hwm() -> bool:
     return True
 
 
-def measure_memory(side: str, tables: Path, n_frames: int) -> dict[str, float]:
+def measure_memory(side: str, tables: Path, n_frames: int, trace: bool) -> dict[str, float]:
     """Peak memory of one side's work in this process, MiB: end to end from the tables,
-    and of the metrics alone (over what is allocated when they start)."""
+    and of the metrics alone (over what is allocated when they start). ``trace``:
+    tracemalloc peaks; otherwise the resident set's high-water mark, measured without
+    tracemalloc (whose own records of every allocation would inflate the resident set
+    of code that makes many small objects)."""
     loaded = np.load(tables)
     gt, pred = (
         pd.DataFrame(loaded[name], columns=COLUMNS).astype({"frame": int, "target_id": int})
@@ -328,42 +331,53 @@ def measure_memory(side: str, tables: Path, n_frames: int) -> dict[str, float]:
     mark: dict[str, float] = {}
 
     def built() -> None:  # input building is done: the metrics start here
-        mark["peak"] = tracemalloc.get_traced_memory()[1]
-        mark["current"] = tracemalloc.get_traced_memory()[0]
-        tracemalloc.reset_peak()
+        if trace:
+            mark["peak"] = tracemalloc.get_traced_memory()[1]
+            mark["current"] = tracemalloc.get_traced_memory()[0]
+            tracemalloc.reset_peak()
+            return
         mark["hwm"] = _status_kib("VmHWM")
         _reset_hwm()
         mark["rss"] = _status_kib("VmRSS")
 
     gc.collect()
+    if trace:
+        tracemalloc.start()
+        result = SIDES[side](gt, pred, n_frames, metrics, built)
+        _, peak = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+        del result
+        return {
+            "tracemalloc_mib": max(peak, mark["peak"]) / 2**20,
+            "tracemalloc_metrics_mib": (peak - mark["current"]) / 2**20,
+        }
     reset = _reset_hwm()
     rss0 = _status_kib("VmRSS")
-    tracemalloc.start()
     result = SIDES[side](gt, pred, n_frames, metrics, built)
-    _, peak = tracemalloc.get_traced_memory()
-    tracemalloc.stop()
     hwm = _status_kib("VmHWM")
     del result
     nan = float("nan")
     return {
-        "tracemalloc_mib": max(peak, mark["peak"]) / 2**20,
-        "tracemalloc_metrics_mib": (peak - mark["current"]) / 2**20,
         "rss_growth_mib": (max(hwm, mark["hwm"]) - rss0) / 1024 if reset else nan,
         "rss_growth_metrics_mib": (hwm - mark["rss"]) / 1024 if reset else nan,
     }
 
 
 def memory_in_subprocess(side: str, tables: Path, n_frames: int) -> dict[str, float]:
-    """`measure_memory` in a fresh Python process, so neither side inherits a peak."""
-    out = subprocess.run(
-        [sys.executable, __file__, "--memory-child", side, str(tables), str(n_frames)],
-        capture_output=True,
-        text=True,
-        check=False,
-    )
-    if out.returncode != 0:
-        raise SystemExit(f"memory measurement of {side} failed:\n{out.stderr}")
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    """`measure_memory` in fresh Python processes (one with tracemalloc, one without), so
+    neither side inherits a peak and neither measure disturbs the other."""
+    figures: dict[str, float] = {}
+    for trace in ("trace", "rss"):
+        out = subprocess.run(
+            [sys.executable, __file__, "--memory-child", side, str(tables), str(n_frames), trace],
+            capture_output=True,
+            text=True,
+            check=False,
+        )
+        if out.returncode != 0:
+            raise SystemExit(f"memory measurement of {side} failed:\n{out.stderr}")
+        figures.update(json.loads(out.stdout.strip().splitlines()[-1]))
+    return figures
 
 
 # --------------------------------------------------------------------------- report
@@ -437,11 +451,12 @@ def main() -> None:
         help="before each timed run wait up to S seconds for other processes to go idle "
         "(then one untimed run of that side)",
     )
-    parser.add_argument("--memory-child", nargs=3, help=argparse.SUPPRESS)
+    parser.add_argument("--memory-child", nargs=4, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.memory_child:
-        side, tables, n_frames = args.memory_child
-        print(json.dumps(measure_memory(side, Path(tables), int(n_frames))))
+        side, tables, n_frames, trace = args.memory_child
+        figures = measure_memory(side, Path(tables), int(n_frames), trace == "trace")
+        print(json.dumps(figures))
         return
 
     t_start = time.perf_counter()
