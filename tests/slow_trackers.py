@@ -9,7 +9,14 @@ import time
 from mhbench.tracker import MultiViewFrame, SceneInfo, TrackedTarget, Tracker
 
 
-class Hanging(Tracker):
+class _Stateless(Tracker):
+    """Nothing to reset."""
+
+    def reset(self, scene: SceneInfo) -> None:
+        pass
+
+
+class Hanging(_Stateless):
     """Sleeps ``seconds`` in every step."""
 
     name = "hanging"
@@ -17,15 +24,12 @@ class Hanging(Tracker):
     def __init__(self, seconds: float = 60.0) -> None:
         self.seconds = seconds
 
-    def reset(self, scene: SceneInfo) -> None:
-        pass
-
     def step(self, frame: MultiViewFrame) -> list[TrackedTarget]:
         time.sleep(self.seconds)
         return []
 
 
-class Dying(Tracker):
+class Dying(_Stateless):
     """Kills its own process at frame ``at``."""
 
     name = "dying"
@@ -33,16 +37,13 @@ class Dying(Tracker):
     def __init__(self, at: int = 1) -> None:
         self.at = at
 
-    def reset(self, scene: SceneInfo) -> None:
-        pass
-
     def step(self, frame: MultiViewFrame) -> list[TrackedTarget]:
         if frame.index == self.at:
             os.kill(os.getpid(), signal.SIGKILL)
         return []
 
 
-class Raising(Tracker):
+class Raising(_Stateless):
     """Raises at frame ``at``."""
 
     name = "raising"
@@ -50,22 +51,16 @@ class Raising(Tracker):
     def __init__(self, at: int = 1) -> None:
         self.at = at
 
-    def reset(self, scene: SceneInfo) -> None:
-        pass
-
     def step(self, frame: MultiViewFrame) -> list[TrackedTarget]:
         if frame.index == self.at:
             raise ValueError("bad frame")
         return [TrackedTarget(1, 0.0, 0.0, 0.9)]
 
 
-class Profiled(Tracker):
+class Profiled(_Stateless):
     """Reports a "detect" module every frame and a "fuse" module from frame 1 on."""
 
     name = "profiled"
-
-    def reset(self, scene: SceneInfo) -> None:
-        pass
 
     def step(self, frame: MultiViewFrame) -> list[TrackedTarget]:
         self.module_seconds_ = {"detect": 0.5 + frame.index}
