@@ -47,9 +47,11 @@ Ablations: ``flow="none"`` or ``w_flow=0`` (no flow), ``occlusion="off"``
 ="paper_log"`` (Eq. 6 as printed), ``fusion="sum"`` (Eq. 9 as printed),
 ``smoothing=1`` (no output smoothing).
 
-Measured with ``benchmarks/reference_modules.py --section tracker
---ablations --tracker-params '{"histogram_scale": 0.5}'`` on
-``paper-five-targets`` (320x240, 300 frames; no lighting model)::
+Measured before the rule bank and the background update were wired (no
+lighting model; docs/reference-tracker.md has the figures of this version)
+with ``benchmarks/reference_modules.py --section tracker --ablations
+--tracker-params '{"histogram_scale": 0.5}'`` on ``paper-five-targets``
+(320x240, 300 frames)::
 
     variant                          MOTA   IDF1  IDSW  RMSE x  RMSE y
     reference (defaults)            0.888  0.883     9   0.136   0.174
