@@ -88,13 +88,16 @@ _PLATES = ("initial", "all")
 
 DEFAULT_TRACKER_RULES: dict[str, tuple[float, float]] = {
     "good/good": (0.8, 0.2),
-    "good/bad": (1.0, 0.0),
+    "good/bad": (0.8, 0.2),
     "bad/good": (0.3, 0.7),
     "bad/bad": (0.0, 0.0),
 }
 """The tracker's rule bank (``fusion_rules=None``): Fig. 8's classes with the good/good
 and bad/good weights of the filter benchmark (flow alone pulls a filter off its target);
-both cues bad declares the target lost (§4.4)."""
+good/bad keeps the flow cue's small weight (for a slow target its "no motion" still
+helps: colour only there cost MOTA 0.055 and 0.079 on the Cycles paper-five-targets and
+paper-lighting-fusion renders, gained 0.011 on paper-light-change); both cues bad
+declares the target lost (§4.4)."""
 
 
 class ReferenceTracker(Tracker):
