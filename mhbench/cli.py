@@ -205,7 +205,10 @@ def _params(items: list[str] | None) -> dict:
         key, sep, value = item.partition("=")
         if not sep or not key:
             raise MhbenchError(f"--param {item!r}: expected key=value, e.g. noise_m=0.1")
-        out[key] = yaml.safe_load(value)  # numbers, booleans and strings as written
+        # numbers, true/false, lists and strings as written; YAML 1.1's other booleans
+        # (on, off, yes, no) stay strings, since parameters such as occlusion=off mean them
+        word = value.strip().lower() in {"on", "off", "yes", "no", "y", "n"}
+        out[key] = value.strip() if word else yaml.safe_load(value)
     return out
 
 

@@ -207,3 +207,10 @@ def test_scored_results_hold_occlusion_and_lighting(dataset: Path, tmp_path: Pat
     conditions = set(pd.read_csv(dataset / "ground_truth" / "lighting.csv")["condition"])
     assert set(results["lighting"]["by_condition"]) == conditions
     assert len(results["lighting"]["changes"]) == (events["kind"] == "light_change").sum()
+
+
+def test_param_values_are_read_as_written() -> None:
+    from mhbench.cli import _params
+
+    got = _params(["a=0.5", "b=true", "c=off", "d=[1, 2]", "e=dis", "f=No"])
+    assert got == {"a": 0.5, "b": True, "c": "off", "d": [1, 2], "e": "dis", "f": "No"}

@@ -274,11 +274,7 @@ class ReferenceTracker(Tracker):
     def _check_params(self) -> None:
         where = "reference tracker"
         if self.occlusion not in _OCCLUSION:
-            hint = (
-                " (YAML reads an unquoted off as false: write --param \"occlusion='off'\")"
-                if isinstance(self.occlusion, bool)
-                else ""
-            )
+            hint = " (the string 'off', not False)" if isinstance(self.occlusion, bool) else ""
             raise UserInputError(
                 f"{where}: occlusion must be one of {', '.join(_OCCLUSION)}, "
                 f"got {self.occlusion!r}{hint}"
