@@ -41,6 +41,7 @@ GOALS_FPS = (15.0, 30.0)
 
 # cProfile fallback: the tracker's top-level calls, as (file suffix, function) -> module name
 PROFILED = {
+    ("reference/tracker.py", "_watch_lighting"): "lighting",
     ("common/background.py", "apply"): "foreground",
     ("reference/preprocess.py", "__call__"): "flow",
     ("reference/appearance.py", "from_bgr"): "cues: binned image",
@@ -173,7 +174,7 @@ def main() -> None:
     else:
         split, what = (
             profiled(tracker, scene, frames, args.fg_scale),
-            "CPU ms/frame (cProfile, slowed)",
+            "CPU ms/frame (cProfile, slowed; shares of the listed calls)",
         )
         total = sum(split.values())
     print(f"\nper module, {what}")
