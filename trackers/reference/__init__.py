@@ -15,6 +15,12 @@ comparisons are ablations anyone can rerun:
 - `likelihood` (§3.1.4, Eq. 5-9): colour and flow likelihoods over all
   cameras, views weighted by visibility; fusion of the two.
 - `lighting` (§4.1-4.2): the lighting-condition classifier (SVM on V histograms).
+- `background_update` (§4.3, Eq. 11-16): the light-change detector and the
+  background rebuilt from the regions the targets expose.
+- `fusion` (§4.4, Eq. 17-18): usability classes of colour and flow and the
+  rule bank of modality weights.
+- `tracker` (Fig. 1): `ReferenceTracker`, the plug-in ``reference`` that runs
+  them all (docs/reference-tracker.md).
 
 Background subtraction and the on-line detection (§3.1.2) are shared with
 the baselines in ``mhbench.trackers.common``. Speed and accuracy of the
