@@ -265,9 +265,9 @@ def eval_(
 
                 instance = load_tracker(tracker, **_params(param))
                 if timeout:
-                    run = harness.run_tracker_isolated(instance, ds, out, timeout)
+                    run = harness.run_tracker_isolated(instance, ds, out, timeout, progress=True)
                 else:
-                    run = harness.run_tracker(instance, ds, out)
+                    run = harness.run_tracker(instance, ds, out, progress=True)
                 predictions = out / "predictions.csv"
             else:
                 predictions = run_tracker_command(tracker_cmd, ds, out, timeout or None)

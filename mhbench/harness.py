@@ -106,8 +106,11 @@ def _prefetch(ds: Dataset) -> Iterator[MultiViewFrame]:
         yield item
 
 
-def run_tracker(tracker: Tracker, dataset: str | Path, out_dir: str | Path) -> RunResult:
-    """Run ``tracker`` over every frame of ``dataset``; write predictions.csv and run.json."""
+def run_tracker(
+    tracker: Tracker, dataset: str | Path, out_dir: str | Path, progress: bool = False
+) -> RunResult:
+    """Run ``tracker`` over every frame of ``dataset``; write predictions.csv and run.json.
+    ``progress``: show a progress bar on a terminal's stderr (frames, frames per second)."""
     import hashlib
 
     ds = Dataset.open(dataset)
@@ -125,7 +128,7 @@ def run_tracker(tracker: Tracker, dataset: str | Path, out_dir: str | Path) -> R
     rows: list[tuple[int, int, float, float, float, float]] = []
     seconds: list[float] = []
     modules: dict[str, list[float]] = {}
-    for frame in _prefetch(ds):
+    for frame in _with_progress(_prefetch(ds), ds.n_frames, label, progress):
         t0 = time.perf_counter()
         try:
             targets = tracker.step(frame)
@@ -181,9 +184,31 @@ RUN_FILES = ("predictions.csv", "run.json")
 """What a run writes into its folder."""
 
 
-def _child(tracker: Tracker, dataset: str, out_dir: str, conn) -> None:
+def _with_progress(
+    frames: Iterator[MultiViewFrame], total: int, label: str, show: bool
+) -> Iterator[MultiViewFrame]:
+    """``frames``, with a rich progress bar on stderr when ``show`` and stderr is a terminal."""
+    import sys
+
+    if not show or not sys.stderr.isatty():
+        yield from frames
+        return
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
+
+    columns = (
+        "{task.description}", BarColumn(), MofNCompleteColumn(), TimeRemainingColumn()
+    )  # fmt: skip
+    with Progress(*columns, console=Console(stderr=True), transient=True) as bar:
+        task = bar.add_task(f"{label}: frames", total=total)
+        for frame in frames:
+            yield frame
+            bar.advance(task)
+
+
+def _child(tracker: Tracker, dataset: str, out_dir: str, conn, progress: bool) -> None:
     try:
-        run_tracker(tracker, dataset, out_dir)
+        run_tracker(tracker, dataset, out_dir, progress)
     except BaseException as exc:  # reported to the parent, which raises it there
         message = str(exc) if isinstance(exc, MhbenchError) else f"{type(exc).__name__}: {exc}"
         conn.send((type(exc).__name__, message))
@@ -194,7 +219,11 @@ def _child(tracker: Tracker, dataset: str, out_dir: str, conn) -> None:
 
 
 def run_tracker_isolated(
-    tracker: Tracker, dataset: str | Path, out_dir: str | Path, timeout_s: float
+    tracker: Tracker,
+    dataset: str | Path,
+    out_dir: str | Path,
+    timeout_s: float,
+    progress: bool = False,
 ) -> RunResult:
     """`run_tracker` in a child process (``spawn``) allowed ``timeout_s`` seconds in all.
 
@@ -209,7 +238,9 @@ def run_tracker_isolated(
     ctx = multiprocessing.get_context("spawn")
     receive, send = ctx.Pipe(duplex=False)
     child = ctx.Process(
-        target=_child, args=(tracker, str(dataset), str(out), send), name=f"tracker-{label}"
+        target=_child,
+        args=(tracker, str(dataset), str(out), send, progress),
+        name=f"tracker-{label}",
     )
     child.start()
     send.close()
