@@ -2,7 +2,13 @@
 `identity`, `hota`, `axis_errors`, `occlusion`, `lighting`)."""
 
 from mhbench.metrics.axis_errors import AxisErrors, AxisStats, axis_errors
-from mhbench.metrics.clear import ClearResult, clear, clear_matches, combine_clear
+from mhbench.metrics.clear import (
+    ClearResult,
+    clear,
+    clear_and_matches,
+    clear_matches,
+    combine_clear,
+)
 from mhbench.metrics.headline import headline
 from mhbench.metrics.hota import ALPHAS, HotaResult, combine_hota, hota
 from mhbench.metrics.identity import (
@@ -44,6 +50,7 @@ __all__ = [
     "SequenceData",
     "axis_errors",
     "clear",
+    "clear_and_matches",
     "clear_matches",
     "combine_clear",
     "combine_hota",

@@ -27,7 +27,7 @@ from scipy.optimize import linear_sum_assignment
 
 from mhbench.metrics.sequence import SequenceData
 
-__all__ = ["ClearResult", "clear", "clear_matches", "combine_clear"]
+__all__ = ["ClearResult", "clear", "clear_and_matches", "clear_matches", "combine_clear"]
 
 THRESHOLD = 0.5
 _EPS = np.finfo("float").eps
@@ -207,8 +207,11 @@ def clear_matches(seq: SequenceData) -> tuple[np.ndarray, ...]:
     """The CLEAR matching of every frame: ``matches[t]`` (m, 2) int, pairs of (index into
     ``seq.gt_ids[t]``, index into ``seq.tracker_ids[t]``); what the occlusion-recovery and
     lighting metrics read (ids: ``seq.gt_ids[t][matches[t][:, 0]]``)."""
+    return _per_frame(seq, _match_rows(seq))
+
+
+def _per_frame(seq: SequenceData, match: np.ndarray) -> tuple[np.ndarray, ...]:
     p = seq.pairs
-    match = _match_rows(seq)
     g0 = np.searchsorted(p.gt_frame, np.arange(seq.num_frames + 1))
     k0 = np.searchsorted(p.tracker_frame, np.arange(seq.num_frames + 1))
     rows = np.flatnonzero(match >= 0)
@@ -218,15 +221,24 @@ def clear_matches(seq: SequenceData) -> tuple[np.ndarray, ...]:
     return tuple(pairs[spans[t] : spans[t + 1]] for t in range(seq.num_frames))
 
 
+def clear_and_matches(seq: SequenceData) -> tuple[ClearResult, tuple[np.ndarray, ...]]:
+    """`clear` and `clear_matches` from one matching."""
+    match = _match_rows(seq)
+    return _counts(seq, match), _per_frame(seq, match)
+
+
 def clear(seq: SequenceData) -> ClearResult:
     """CLEAR MOT counts of one sequence."""
+    return _counts(seq, _match_rows(seq))
+
+
+def _counts(seq: SequenceData, match: np.ndarray) -> ClearResult:
     n = seq.num_gt_ids
     n_gt, n_tr = seq.num_gt_dets, seq.num_tracker_dets
     if n_tr == 0 or n_gt == 0:
         ml = n if n_gt else 0
         return ClearResult(0, n_gt, n_tr, 0, 0, 0, ml, 0, 0.0, seq.num_frames, seq.threshold_m)
     p = seq.pairs
-    match = _match_rows(seq)
     rows = np.flatnonzero(match >= 0)
     tp = len(rows)
     # similarity of each match: look the (gt row, tracker row) pair up among the pairs

@@ -95,8 +95,7 @@ def score_predictions(
     """
     from mhbench.metrics import (
         axis_errors,
-        clear,
-        clear_matches,
+        clear_and_matches,
         hota,
         identity_and_mapping,
         lighting_robustness,
@@ -120,12 +119,12 @@ def score_predictions(
     pred = pred[cols]
     seq = prepare_sequence(gt, pred, ds.n_frames, threshold_m, space)
     ids, mapping = identity_and_mapping(seq)  # one assignment for IDF1 and the axis errors
-    matches = clear_matches(seq)
+    clear_result, matches = clear_and_matches(seq)  # one matching for CLEAR and the rest
     return Score(
         str(ds.root),
         threshold_m,
         space,
-        clear(seq),
+        clear_result,
         ids,
         hota(seq),
         axis_errors(seq, gt, pred, mapping),

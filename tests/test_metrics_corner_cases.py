@@ -51,3 +51,15 @@ def test_clear_resolved_in_small_chunks_equals_trackeval(
     got = clear(seq)
     for theirs, ours in CLEAR_FIELDS.items():
         assert getattr(got, ours) == pytest.approx(float(want[theirs]), abs=1e-9), theirs
+
+
+def test_clear_and_matches_share_one_matching() -> None:
+    from mhbench.metrics import clear_and_matches, clear_matches
+
+    gt, pred = lattice_sequence(np.random.default_rng(7))
+    seq = prepare_sequence(gt, pred, 30)
+    result, matches = clear_and_matches(seq)
+    assert result == clear(seq)
+    assert len(matches) == 30
+    assert all(np.array_equal(a, b) for a, b in zip(matches, clear_matches(seq), strict=True))
+    assert sum(len(m) for m in matches) == result.tp
