@@ -26,6 +26,7 @@ from mhbench.errors import UserInputError
 
 __all__ = [
     "FrameDistances",
+    "FrameSimilarity",
     "Pairs",
     "SequenceData",
     "prepare_sequence",
@@ -119,6 +120,35 @@ class FrameDistances(Sequence[np.ndarray]):
         return np.linalg.norm(gp[:, None, :] - kp[None, :, :], axis=-1)
 
 
+class FrameSimilarity(Sequence[np.ndarray]):
+    """``similarity[t]`` (g, k) of every frame, filled when asked from the flat pairs
+    (every pair not among them has similarity 0), so a sequence keeps one copy of its
+    similarities rather than a flat one and a dense one per frame."""
+
+    def __init__(self, pairs: Pairs, g0: np.ndarray, k0: np.ndarray):
+        self._pairs, self._g0, self._k0 = pairs, g0, k0
+        self._q0 = np.searchsorted(pairs.gt_frame[pairs.gt_row], np.arange(len(g0)))
+
+    def __len__(self) -> int:
+        return len(self._g0) - 1
+
+    @overload
+    def __getitem__(self, t: int) -> np.ndarray: ...
+    @overload
+    def __getitem__(self, t: slice) -> tuple[np.ndarray, ...]: ...
+    def __getitem__(self, t: int | slice) -> np.ndarray | tuple[np.ndarray, ...]:
+        if isinstance(t, slice):
+            return tuple(self[i] for i in range(*t.indices(len(self))))
+        t = operator.index(t)
+        t = t + len(self) if t < 0 else t
+        if not 0 <= t < len(self):
+            raise IndexError(f"frame {t} out of range 0..{len(self) - 1}")
+        p, q = self._pairs, slice(self._q0[t], self._q0[t + 1])
+        out = np.zeros((self._g0[t + 1] - self._g0[t], self._k0[t + 1] - self._k0[t]))
+        out[p.gt_row[q] - self._g0[t], p.tracker_row[q] - self._k0[t]] = p.similarity[q]
+        return out
+
+
 @dataclass(frozen=True)
 class SequenceData:
     """Per frame: ``gt_ids[t]`` (g,), ``tracker_ids[t]`` (k,) int arrays (renumbered) and
@@ -127,7 +157,7 @@ class SequenceData:
 
     gt_ids: tuple[np.ndarray, ...]
     tracker_ids: tuple[np.ndarray, ...]
-    similarity: tuple[np.ndarray, ...]
+    similarity: Sequence[np.ndarray]
     distance: Sequence[np.ndarray]
     num_gt_ids: int
     num_tracker_ids: int
@@ -208,8 +238,8 @@ def prepare_sequence(
     g0 = np.concatenate([[0], np.cumsum(ng_t)])  # first row of each frame
     k0 = np.concatenate([[0], np.cumsum(nk_t)])
     p0 = np.concatenate([[0], np.cumsum(ng_t * nk_t)])  # first dense pair of each frame
-    sim = np.empty(int(p0[-1]))
     sparse_g, sparse_k = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
+    sparse_s = [np.zeros(0)]
     start = 0
     while start < n_frames:  # the dense pairs, a bounded number at a time
         stop = int(np.searchsorted(p0, p0[start] + _CHUNK_PAIRS, side="right")) - 1
@@ -223,23 +253,20 @@ def prepare_sequence(
         for c in range(len(cols)):  # sum of squares in axis order, as np.linalg.norm
             diff = np.repeat(g_pos[rows, c], per_row) - k_pos[:, c].take(ki)
             d2 += diff * diff
-        span = slice(int(p0[start]), int(p0[stop]))
-        sim[span] = similarity_from_distance(np.sqrt(d2, out=d2), threshold_m)
-        nonzero = np.flatnonzero(sim[span] > 0)
+        sim = similarity_from_distance(np.sqrt(d2, out=d2), threshold_m)
+        nonzero = np.flatnonzero(sim > 0)
         sparse_g.append(gi[nonzero])
         sparse_k.append(ki[nonzero])
+        sparse_s.append(sim[nonzero])
         start = stop
-    gt_ids, tr_ids, sims = [], [], []
-    for t in range(n_frames):
-        gt_ids.append(g_id[g0[t] : g0[t + 1]])
-        tr_ids.append(k_id[k0[t] : k0[t + 1]])
-        sims.append(sim[p0[t] : p0[t + 1]].reshape(int(ng_t[t]), int(nk_t[t])))
+    gt_ids = [g_id[g0[t] : g0[t + 1]] for t in range(n_frames)]
+    tr_ids = [k_id[k0[t] : k0[t + 1]] for t in range(n_frames)]
     gt_row, tr_row = np.concatenate(sparse_g), np.concatenate(sparse_k)
-    pairs = Pairs(g_frame, g_id, k_frame, k_id, gt_row, tr_row, sim[sim > 0])
+    pairs = Pairs(g_frame, g_id, k_frame, k_id, gt_row, tr_row, np.concatenate(sparse_s))
     return SequenceData(
         tuple(gt_ids),
         tuple(tr_ids),
-        tuple(sims),
+        FrameSimilarity(pairs, g0, k0),
         FrameDistances(g_pos, k_pos, g0, k0),
         len(g_values),
         len(k_values),
