@@ -92,12 +92,10 @@ def _pairs_from_frames(seq: SequenceData) -> Pairs:
     )  # fmt: skip
 
 
-class FrameDistances(Sequence[np.ndarray]):
-    """``distance[t]`` (g, k) metres of every frame, computed when asked from the rows'
-    positions instead of kept (the metrics read the similarity; a few read distances)."""
+class _PerFrame(Sequence[np.ndarray]):
+    """A per-frame view computed when read: ``view[t]`` for one frame, slices give tuples."""
 
-    def __init__(self, g_pos: np.ndarray, k_pos: np.ndarray, g0: np.ndarray, k0: np.ndarray):
-        self._g_pos, self._k_pos, self._g0, self._k0 = g_pos, k_pos, g0, k0
+    _g0: np.ndarray
 
     def __len__(self) -> int:
         return len(self._g0) - 1
@@ -113,6 +111,20 @@ class FrameDistances(Sequence[np.ndarray]):
         t = t + len(self) if t < 0 else t
         if not 0 <= t < len(self):
             raise IndexError(f"frame {t} out of range 0..{len(self) - 1}")
+        return self._frame(t)
+
+    def _frame(self, t: int) -> np.ndarray:
+        raise NotImplementedError
+
+
+class FrameDistances(_PerFrame):
+    """``distance[t]`` (g, k) metres of every frame, computed when asked from the rows'
+    positions instead of kept (the metrics read the similarity; a few read distances)."""
+
+    def __init__(self, g_pos: np.ndarray, k_pos: np.ndarray, g0: np.ndarray, k0: np.ndarray):
+        self._g_pos, self._k_pos, self._g0, self._k0 = g_pos, k_pos, g0, k0
+
+    def _frame(self, t: int) -> np.ndarray:
         gp = self._g_pos[self._g0[t] : self._g0[t + 1]]
         kp = self._k_pos[self._k0[t] : self._k0[t + 1]]
         if len(gp) == 0 or len(kp) == 0:
@@ -120,7 +132,7 @@ class FrameDistances(Sequence[np.ndarray]):
         return np.linalg.norm(gp[:, None, :] - kp[None, :, :], axis=-1)
 
 
-class FrameSimilarity(Sequence[np.ndarray]):
+class FrameSimilarity(_PerFrame):
     """``similarity[t]`` (g, k) of every frame, filled when asked from the flat pairs
     (every pair not among them has similarity 0), so a sequence keeps one copy of its
     similarities rather than a flat one and a dense one per frame."""
@@ -129,20 +141,7 @@ class FrameSimilarity(Sequence[np.ndarray]):
         self._pairs, self._g0, self._k0 = pairs, g0, k0
         self._q0 = np.searchsorted(pairs.gt_frame[pairs.gt_row], np.arange(len(g0)))
 
-    def __len__(self) -> int:
-        return len(self._g0) - 1
-
-    @overload
-    def __getitem__(self, t: int) -> np.ndarray: ...
-    @overload
-    def __getitem__(self, t: slice) -> tuple[np.ndarray, ...]: ...
-    def __getitem__(self, t: int | slice) -> np.ndarray | tuple[np.ndarray, ...]:
-        if isinstance(t, slice):
-            return tuple(self[i] for i in range(*t.indices(len(self))))
-        t = operator.index(t)
-        t = t + len(self) if t < 0 else t
-        if not 0 <= t < len(self):
-            raise IndexError(f"frame {t} out of range 0..{len(self) - 1}")
+    def _frame(self, t: int) -> np.ndarray:
         p, q = self._pairs, slice(self._q0[t], self._q0[t + 1])
         out = np.zeros((self._g0[t + 1] - self._g0[t], self._k0[t + 1] - self._k0[t]))
         out[p.gt_row[q] - self._g0[t], p.tracker_row[q] - self._k0[t]] = p.similarity[q]
