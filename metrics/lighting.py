@@ -41,6 +41,7 @@ from mhbench.metrics.clear import ClearResult, clear
 from mhbench.metrics.headline import headline
 from mhbench.metrics.hota import HotaResult, hota
 from mhbench.metrics.identity import IdentityResult, identity
+from mhbench.metrics.occlusion import match_table
 from mhbench.metrics.sequence import SequenceData
 
 __all__ = [
@@ -183,19 +184,6 @@ class LightingRobustness:
         return out
 
 
-def _well_matched(
-    seq: SequenceData, matches: tuple[np.ndarray, ...], recovery_m: float
-) -> tuple[np.ndarray, np.ndarray]:
-    """(num_gt_ids, num_frames) bool tables: matched within ``recovery_m``, and present."""
-    ok = np.zeros((seq.num_gt_ids, seq.num_frames), dtype=bool)
-    present = np.zeros_like(ok)
-    for t, (g, m) in enumerate(zip(seq.gt_ids, matches, strict=True)):
-        present[g, t] = True
-        near = seq.distance[t][m[:, 0], m[:, 1]] <= recovery_m
-        ok[g[m[near, 0]], t] = True
-    return ok, present
-
-
 def _change_starts(events: pd.DataFrame) -> list[tuple[int, int]]:
     changes = events[events["kind"] == "light_change"]
     spans = changes.groupby("start_frame")["end_frame"].max()
@@ -244,7 +232,8 @@ def lighting_robustness(
             axis_errors(sub, sub_gt, sub_pred, mapping),
         )
 
-    ok, present = _well_matched(seq, matches, recovery_m)
+    _, present, distance = match_table(seq, matches)
+    ok = distance <= recovery_m  # NaN (no match) compares False
     all_ok = present.any(0) & (ok == present).all(0)
     last_out = pred.groupby("target_id")["frame"].max()
     out_at = {int(f): set(g["target_id"]) for f, g in pred.groupby("frame")}

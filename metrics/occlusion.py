@@ -179,16 +179,20 @@ def occlusion_events(
 
 def match_table(
     seq: SequenceData, matches: tuple[np.ndarray, ...]
-) -> tuple[np.ndarray, np.ndarray]:
-    """``(matched, present)``, both (num_gt_ids, num_frames): the renumbered predicted id
-    matched to each renumbered ground-truth id at each frame (`NO_MATCH` if none), and
-    whether that ground-truth id is in the frame."""
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(matched, present, distance)``, each (num_gt_ids, num_frames): the renumbered
+    predicted id matched to each renumbered ground-truth id at each frame (`NO_MATCH` if
+    none), whether that ground-truth id is in the frame, and the matched pair's distance
+    in metres (NaN if none)."""
     matched = np.full((seq.num_gt_ids, seq.num_frames), NO_MATCH, dtype=np.int64)
     present = np.zeros((seq.num_gt_ids, seq.num_frames), dtype=bool)
+    distance = np.full((seq.num_gt_ids, seq.num_frames), np.nan)
     for t, (g, k, m) in enumerate(zip(seq.gt_ids, seq.tracker_ids, matches, strict=True)):
         present[g, t] = True
         matched[g[m[:, 0]], t] = k[m[:, 1]]
-    return matched, present
+        if len(m):
+            distance[g[m[:, 0]], t] = seq.distance[t][m[:, 0], m[:, 1]]
+    return matched, present, distance
 
 
 def occlusion_recovery(
@@ -201,7 +205,7 @@ def occlusion_recovery(
     min_cameras: int = 1,
 ) -> OcclusionRecovery:
     """Recovery after every occlusion event; ``matches`` from `clear_matches` of ``seq``."""
-    matched, present = match_table(seq, matches)
+    matched, present, _ = match_table(seq, matches)
     row_of = {v: i for i, v in enumerate(seq.gt_id_values)}
     out = []
     for target_id, start, end, cams in occlusion_events(

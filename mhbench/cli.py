@@ -281,8 +281,7 @@ def eval_(
         name = tracker or "tracker-cmd"
         write_score(score, out, name, run)
         scores.append(score)
-        rows.append({"run": ds.name, "status": "ok", **summary_row(name, score, run)})
-        rows[-1]["run"] = ds.name
+        rows.append({"run": ds.name, "status": "ok", **summary_row(ds.name, score, run)})
         s = score.summary()
         speed = f", {run.frames_per_second:.1f} frames/s" if run else ""
         typer.echo(

@@ -116,8 +116,7 @@ def run_tracker(
     ds = Dataset.open(dataset)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    for stale in RUN_FILES:  # a failed run must not leave an older run's files behind
-        (out / stale).unlink(missing_ok=True)
+    _remove_run_files(out)  # a failed run must not leave an older run's files behind
     label = getattr(type(tracker), "name", type(tracker).__name__)
     try:
         tracker.reset(SceneInfo.from_dataset(ds.root))
@@ -184,6 +183,11 @@ RUN_FILES = ("predictions.csv", "run.json")
 """What a run writes into its folder."""
 
 
+def _remove_run_files(out: Path) -> None:
+    for name in RUN_FILES:
+        (out / name).unlink(missing_ok=True)
+
+
 def _with_progress(
     frames: Iterator[MultiViewFrame], total: int, label: str, show: bool
 ) -> Iterator[MultiViewFrame]:
@@ -248,8 +252,7 @@ def run_tracker_isolated(
     if child.is_alive():
         child.kill()
         child.join()
-        for stale in RUN_FILES:
-            (out / stale).unlink(missing_ok=True)
+        _remove_run_files(out)
         raise TrackerFailed(f"tracker {label!r} timed out after {timeout_s:g} s (killed)")
     try:
         report = receive.recv() if receive.poll() else None
@@ -258,8 +261,7 @@ def run_tracker_isolated(
     if report is not None:
         raise TrackerFailed(report[1])
     if child.exitcode != 0:
-        for stale in RUN_FILES:
-            (out / stale).unlink(missing_ok=True)
+        _remove_run_files(out)
         code = child.exitcode or 0
         how = (
             f"was killed by {signal.Signals(-code).name}"

@@ -171,15 +171,7 @@ class OccupancyKalmanTracker(Tracker):
             self.box_height_m,
         )
         self.explained_ = project_grid(self.grid_, slim, scene.cameras, 0.0)
-        fg = ForegroundParams(
-            min_difference=self.fg_min_difference,
-            chroma=self.fg_chroma,
-            dark_ratio=self.fg_dark_ratio,
-            bright_ratio=self.fg_bright_ratio,
-            blur_px=self.fg_blur_px,
-            open_px=self.fg_open_px,
-            close_px=self.fg_close_px,
-        )
+        fg = ForegroundParams.from_attributes(self)
         self.camera_names_ = tuple(c.name for c in scene.cameras)
         self.backgrounds_ = [
             BackgroundModel(

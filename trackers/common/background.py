@@ -15,7 +15,7 @@ changes the colour or is much darker or brighter than any shadow.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 
 import numpy as np
 from numpy.typing import NDArray
@@ -80,6 +80,13 @@ class ForegroundParams:
                 raise UserInputError(f"foreground: {name} must be an int >= 0, got {value!r}")
         if self.blur_px > 1 and self.blur_px % 2 == 0:
             raise UserInputError(f"foreground: blur_px must be odd, got {self.blur_px}")
+
+    @classmethod
+    def from_attributes(cls, owner: object, prefix: str = "fg_") -> ForegroundParams:
+        """The fields ``owner`` holds as ``<prefix><field>`` attributes (a tracker's flat
+        constructor parameters); the others at their defaults."""
+        names = [f.name for f in fields(cls)]
+        return cls(**{n: getattr(owner, prefix + n) for n in names if hasattr(owner, prefix + n)})
 
 
 _ONES = np.ones((1, 3), dtype=np.float32)  # cv2.transform matrix: the sum of 3 channels

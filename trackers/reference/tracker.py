@@ -368,15 +368,7 @@ class ReferenceTracker(Tracker):
         self.grid_ = FloorGrid.over(scene.tracking_area, self.cell_m, self.margin_m)
         self.projection_ = project_grid(self.grid_, box, cams, self.min_in_view)
         self.explained_ = project_grid(self.grid_, wide, cams, 0.0)
-        fg = ForegroundParams(
-            min_difference=self.fg_min_difference,
-            chroma=self.fg_chroma,
-            dark_ratio=self.fg_dark_ratio,
-            bright_ratio=self.fg_bright_ratio,
-            blur_px=self.fg_blur_px,
-            open_px=self.fg_open_px,
-            close_px=self.fg_close_px,
-        )
+        fg = ForegroundParams.from_attributes(self)
         self.plates_ = scene.backgrounds
         self.backgrounds_ = [
             BackgroundModel(
