@@ -22,6 +22,7 @@ __all__ = [
     "capture_state",
     "configure",
     "read_back_cameras",
+    "render_calibration",
     "render_camera",
     "write_json",
     "write_part_geometry",
@@ -107,6 +108,27 @@ def _render_to(scene: bpy.types.Scene, path: Path) -> None:
     os.replace(tmp, path)
 
 
+def _use_camera(job: dict[str, Any], built: BuiltScene, camera: str, scale: int) -> None:
+    """Render from ``camera`` at 1/``scale`` of its width and height (the same view:
+    Blender's shift and sensor fit are relative to the image size)."""
+    scene = bpy.context.scene
+    b = next(c for c in job["cameras"] if c["name"] == camera)["blender"]
+    scene.camera = built.cameras[camera]
+    scene.render.resolution_x = max(1, round(b["resolution_x"] / scale))
+    scene.render.resolution_y = max(1, round(b["resolution_y"] / scale))
+    scene.render.pixel_aspect_x = b["pixel_aspect_x"]
+    scene.render.pixel_aspect_y = b["pixel_aspect_y"]
+
+
+def render_calibration(
+    job: dict[str, Any], built: BuiltScene, camera: str, path: Path, scale: int
+) -> None:
+    """Render the current scene from ``camera`` at 1/``scale`` size into ``path`` (EXR),
+    with the scene's own engine settings (the lighting calibration)."""
+    _use_camera(job, built, camera, scale)
+    _render_to(bpy.context.scene, path)
+
+
 def render_camera(job: dict[str, Any], built: BuiltScene, camera: str, path: Path) -> None:
     """Render the current frame from ``camera`` into ``path`` (EXR), atomically.
 
@@ -115,13 +137,7 @@ def render_camera(job: dict[str, Any], built: BuiltScene, camera: str, path: Pat
     (``<frame>.ids.exr``), so that ``path`` existing means both are complete.
     """
     scene = bpy.context.scene
-    spec = next(c for c in job["cameras"] if c["name"] == camera)
-    b = spec["blender"]
-    scene.camera = built.cameras[camera]
-    scene.render.resolution_x = b["resolution_x"]
-    scene.render.resolution_y = b["resolution_y"]
-    scene.render.pixel_aspect_x = b["pixel_aspect_x"]
-    scene.render.pixel_aspect_y = b["pixel_aspect_y"]
+    _use_camera(job, built, camera, 1)
     if scene.render.engine == "BLENDER_WORKBENCH":
         _workbench_ids(scene)
         _render_to(scene, path.with_name(f"{path.stem}.ids.exr"))

@@ -12,7 +12,9 @@ or under a Blender executable (a user's GPU build)::
 It reads only the job file and writes only below the job's ``output_dir``:
 ``cameras.json`` (the cameras as Blender holds them), ``parts.npz`` (human
 part geometry), and per frame ``state/<frame>.json`` and
-``<camera>/<frame>.exr``; plates go to ``plates/<camera>/<name>.exr``. Every
+``<camera>/<frame>.exr``; plates go to ``plates/<camera>/<name>.exr`` and, when
+the shard asks for it, the lighting calibration (each light alone) to
+``calib/<camera>/<light index>.exr``. Every
 file is written under a temporary name and renamed when complete; a frame
 already rendered (all its files present) is skipped, so a killed worker
 resumes where it stopped. Progress lines ``MHBENCH-PROGRESS <frame> <camera>``
@@ -100,7 +102,8 @@ def run(job: dict, package: str) -> None:
                 )
             print(f"MHBENCH-PROGRESS {frame} {cam}", flush=True)
     plates = job["shard"].get("plates", [])
-    if plates:  # empty-scene plates: humans' visibility keys removed, humans hidden
+    calibration = job["shard"].get("calibration")
+    if plates or calibration:  # the empty scene: humans' visibility keys removed, hidden
         for rig in built.humans:
             for part in rig.parts:
                 part.animation_data_clear()
@@ -113,7 +116,35 @@ def run(job: dict, package: str) -> None:
             if not path.exists():
                 render.render_camera(job, built, cam, path)
             print(f"MHBENCH-PROGRESS plate {cam}", flush=True)
+    if calibration:
+        _calibrate(job, built, render, out, int(calibration["scale"]))
     (out / "DONE").write_text("ok\n", encoding="utf-8")
+
+
+def _calibrate(job: dict, built, render, out: Path, scale: int) -> None:
+    """Render the empty scene at frame 0 with one light at a time on at its nominal energy,
+    into ``calib/<camera>/<light index>.exr`` (read by
+    `mhbench.generate.lighting_calibration`). The lights' energy keys are removed so that
+    ``frame_set`` keeps the energies set here; markers (emissive, not lights) are hidden."""
+    import bpy
+
+    scene = bpy.context.scene
+    for spec in job["markers"]:
+        bpy.data.objects[spec["name"]].hide_render = True
+    for obj in built.lights:
+        obj.data.animation_data_clear()
+    scene.frame_set(0)
+    for i, spec in enumerate(job["lights"]):
+        for k, obj in enumerate(built.lights):
+            obj.data.energy = spec["nominal_energy"] if k == i else 0.0
+        for cam in job["shard"]["cameras"]:
+            path = out / "calib" / cam / f"{i}.exr"
+            path.parent.mkdir(parents=True, exist_ok=True)
+            if not path.exists():
+                t0 = time.perf_counter()
+                render.render_calibration(job, built, cam, path, scale)
+                print(f"MHBENCH-TIME calib {i} {cam} {time.perf_counter() - t0:.6f}", flush=True)
+            print(f"MHBENCH-PROGRESS calib {cam}", flush=True)
 
 
 def _rss_mb() -> float:

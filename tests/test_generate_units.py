@@ -102,6 +102,7 @@ def test_job_is_plain_deterministic_json(tmp_path: Path) -> None:
         "cameras": ["cam0"],
         "frames": [0, 30],
         "plates": [],
+        "calibration": None,
     }
     assert job["render"]["threads"] == 1 and a["render"].get("threads") is None
 

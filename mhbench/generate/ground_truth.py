@@ -26,6 +26,7 @@ __all__ = [
     "FrameState",
     "HumanState",
     "events_table",
+    "frame_conditions",
     "lighting_condition",
     "trajectories_table",
     "visibility_row",
@@ -208,6 +209,18 @@ def lighting_condition(level: float, thresholds: LightingThresholds) -> str:
     if level > thresholds.saturated_above:
         return "saturated"
     return "good"
+
+
+def frame_conditions(labels: np.ndarray) -> list[str]:
+    """The condition of each frame from (n_frames, n_cameras) per-image conditions: the
+    label most cameras have; a tie goes to the label other than ``good``, then to the
+    first in alphabetical order (the rule of `mhbench.metrics.lighting.frame_conditions`)."""
+    out = []
+    for row in np.asarray(labels, dtype=str):
+        values, counts = np.unique(row, return_counts=True)  # alphabetical
+        rank = [(-n, v == "good", v) for v, n in zip(values.tolist(), counts.tolist(), strict=True)]
+        out.append(min(rank)[2])
+    return out
 
 
 def _runs(flags: np.ndarray) -> Iterable[tuple[int, int]]:

@@ -63,6 +63,9 @@ class Shard:
     stop: int
     plates: tuple[tuple[str, int], ...] = ()
     """Empty-scene plates (name, frame) this shard renders for its cameras."""
+    calibration_scale: int | None = None
+    """When set, this shard also renders each light alone for its cameras, at 1/scale of
+    the width and height (`mhbench.generate.lighting_calibration`)."""
 
 
 def _material(spec: Any, base_dir: Path) -> dict[str, Any]:
@@ -199,6 +202,7 @@ def _lights(s: Scenario, times: np.ndarray) -> list[dict[str, Any]]:
                 (0.0, 0.0, -1.0) if lt.look_at is None else np.subtract(lt.look_at, lt.position)
             )
             spec.update(size=list(lt.size), direction=list(direction))
+        spec["nominal_energy"] = nominal_energy(lt)
         spec["keys"] = {"frames": frames, "energy": (nominal_energy(lt) * factor).tolist()}
         out.append(spec)
     return out
@@ -304,5 +308,8 @@ def shard_job(
         "cameras": list(shard.cameras),
         "frames": [shard.start, shard.stop],
         "plates": [{"name": n, "frame": f} for n, f in shard.plates],
+        "calibration": (
+            None if shard.calibration_scale is None else {"scale": shard.calibration_scale}
+        ),
     }
     return job

@@ -33,6 +33,7 @@ from mhbench.generate.convert import Converter, load_part_geometry
 from mhbench.generate.ground_truth import (
     FrameState,
     events_table,
+    frame_conditions,
     lighting_condition,
     trajectories_table,
 )
@@ -43,6 +44,14 @@ from mhbench.generate.job import (
     nominal_energy,
     scene_job,
     shard_job,
+)
+from mhbench.generate.lighting_calibration import (
+    CALIBRATION_SCALE,
+    WEIGHTS_FILE,
+    measured_weights,
+    needs_calibration,
+    per_camera_levels,
+    weights_json,
 )
 from mhbench.generate.passes import Warp
 from mhbench.generate.progress import Progress
@@ -203,7 +212,7 @@ class _Run:
         files: list[str] = []
 
         def on_progress(frame: str, camera: str) -> None:
-            if frame == "plate" or camera == "skipped":
+            if frame in ("plate", "calib") or camera == "skipped":
                 return
             f = int(frame)
             exr = raw / camera / f"{f:06d}.exr"
@@ -263,7 +272,7 @@ def _finalize(run: _Run, shards: list[Shard], n_frames: int, blender_version: st
         vis_rows += data["visibility"]
         mean_rows += data["mean_v"]
     visibility = pd.DataFrame(vis_rows)
-    # The same level as planned, from the energies Blender actually held.
+    # The same factors as planned, from the energies Blender actually held.
     read_back = np.array(
         [
             [
@@ -273,14 +282,28 @@ def _finalize(run: _Run, shards: list[Shard], n_frames: int, blender_version: st
             for lt in s.lights
         ]
     ).reshape(len(s.lights), len(states))
-    levels = light_level(s, read_back).tolist()
-    conditions = [lighting_condition(v, s.outputs.lighting_thresholds) for v in levels]
+    cameras = list(run.rcs)
+    calibrated = shards[0].calibration_scale is not None
+    weights = (
+        measured_weights(run.work / "raw" / shards[0].id, len(s.lights), cameras)
+        if calibrated
+        else None
+    )
+    levels = per_camera_levels(s, read_back, len(cameras), weights)  # (frames, cameras)
+    thresholds = s.outputs.lighting_thresholds
+    labels = np.array([[lighting_condition(float(v), thresholds) for v in row] for row in levels])
+    column = {name: c for c, name in enumerate(cameras)}
     lighting = pd.DataFrame(
         [
-            {**m, "condition": conditions[m["frame"]], "light_level": levels[m["frame"]]}
+            {
+                **m,
+                "condition": str(labels[m["frame"], column[m["camera"]]]),
+                "light_level": float(levels[m["frame"], column[m["camera"]]]),
+            }
             for m in mean_rows
         ]
     )
+    conditions = frame_conditions(labels)
     inside: dict[int, np.ndarray] = {}
     for h in s.humans:
         flags = np.zeros(n_frames, dtype=bool)
@@ -290,6 +313,8 @@ def _finalize(run: _Run, shards: list[Shard], n_frames: int, blender_version: st
         inside[h.id] = flags
     events = events_table(visibility, conditions, inside, n_frames)
     w = run.writer
+    if weights is not None:
+        w.write_extra(WEIGHTS_FILE, weights_json(s, cameras, weights))
     if s.outputs.lighting_train_per_class:
         table = lighting_training_set(lighting, s.outputs.lighting_train_per_class, s.seed)
         w.write_extra("lighting_train.csv", table.to_csv(index=False, lineterminator="\n").encode())
@@ -410,6 +435,7 @@ def generate(
     times = frame_times(s)
     tracks = plan_tracks(s, times)
     plates = _plates(s, times) if s.outputs.background else []
+    calibrate = needs_calibration(s, light_factors(s, times))
     scene = scene_job(
         LoadedScenario(s, loaded.source, loaded.base_dir, loaded.variant),
         s.render,
@@ -418,7 +444,9 @@ def generate(
         times,
         depth=s.outputs.depth,
     )
-    shards = plan_shards(list(rcs), len(times), plates)
+    shards = plan_shards(
+        list(rcs), len(times), plates, calibration_scale=CALIBRATION_SCALE if calibrate else None
+    )
     writer = DatasetWriter(
         final, overwrite=opts.overwrite, staging=work / "dataset", keep_on_error=True
     )

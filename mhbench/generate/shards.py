@@ -25,8 +25,10 @@ def plan_shards(
     n_frames: int,
     plates: Sequence[tuple[str, int]],
     frames_per_shard: int = FRAMES_PER_SHARD,
+    calibration_scale: int | None = None,
 ) -> list[Shard]:
-    """Shards in frame order; the first also renders the empty-scene plates."""
+    """Shards in frame order; the first also renders the empty-scene plates and, with
+    ``calibration_scale``, the lighting calibration renders."""
     return [
         Shard(
             id=f"frames-{start:06d}",
@@ -34,6 +36,7 @@ def plan_shards(
             start=start,
             stop=min(n_frames, start + frames_per_shard),
             plates=tuple(plates) if start == 0 else (),
+            calibration_scale=calibration_scale if start == 0 else None,
         )
         for start in range(0, n_frames, frames_per_shard)
     ]
