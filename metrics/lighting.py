@@ -26,7 +26,11 @@ first frame ``s`` up to the frame before the next change (or the last frame):
   that are, at some frame of ``[s, s + W)`` with ``W = round(lost_window_s *
   fps)``, in the ground truth but not matched within ``recovery_m``;
 - *tracks ended*: predicted ids output at frame ``s - 1`` whose last output
-  is in ``[s - 1, s + W - 1)`` and before the last frame of the sequence.
+  is in ``[s - 1, s + W - 1)`` and before the last frame of the sequence;
+- *longest loss*: of the targets matched within ``recovery_m`` at ``s - 1``,
+  the longest run of consecutive frames of the window in which one is in the
+  ground truth but not matched within ``recovery_m``, in seconds (0: none
+  lost). "No target lost for more than 2 s" is ``longest_loss_s <= 2``.
 """
 
 from __future__ import annotations
@@ -138,6 +142,12 @@ class LightChange:
     targets_lost: tuple[int, ...]
     tracks_ended: tuple[int, ...]
     fps: float
+    longest_loss_frames: int = 0
+
+    @property
+    def longest_loss_s(self) -> float:
+        """The longest time one target was lost in the window, seconds (module docstring)."""
+        return self.longest_loss_frames / self.fps
 
     @property
     def recovery_s(self) -> float | None:
@@ -182,6 +192,13 @@ class LightingRobustness:
                 for m in DEGRADATION_METRICS
             }
         return out
+
+
+def _longest_run(flags: np.ndarray) -> int:
+    """Length of the longest run of True in a 1-D bool array (0 if none)."""
+    edges = np.diff(np.concatenate([[0], flags.astype(np.int8), [0]]))
+    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    return int((stops - starts).max()) if len(starts) else 0
 
 
 def _change_starts(events: pd.DataFrame) -> list[tuple[int, int]]:
@@ -245,7 +262,10 @@ def lighting_robustness(
         hits = np.flatnonzero(all_ok[s : window_end + 1])
         lost: tuple[int, ...] = ()
         ended: tuple[int, ...] = ()
+        longest = 0
         if s > 0:
+            missing = present[:, s : window_end + 1] & ~ok[:, s : window_end + 1]
+            longest = max((_longest_run(r) for r in missing[ok[:, s - 1]]), default=0)
             span = slice(s, min(s + w, seq.num_frames))
             dropped = ok[:, s - 1] & (present[:, span] & ~ok[:, span]).any(1)
             lost = tuple(seq.gt_id_values[r] for r in np.flatnonzero(dropped))
@@ -267,6 +287,7 @@ def lighting_robustness(
                 targets_lost=lost,
                 tracks_ended=ended,
                 fps=fps,
+                longest_loss_frames=longest,
             )
         )
     return LightingRobustness(by_condition, tuple(changes), recovery_m, lost_window_s)

@@ -73,6 +73,9 @@ class Score:
             "light_recovery_max_s": max(recoveries, default=float("nan")),
             "light_censored": sum(c.censored for c in light.changes),
             "light_targets_lost": sum(len(c.targets_lost) for c in light.changes),
+            "light_longest_loss_s": max(
+                (c.longest_loss_s for c in light.changes), default=float("nan")
+            ),
             "light_HOTA_ratio": worst,
         }
 

@@ -110,6 +110,22 @@ def test_light_change_recovery_and_losses(case) -> None:
     assert first.tracks_ended == (12,)  # last output at frame 4
     assert (second.start_frame, second.recovery_s, second.targets_lost) == (7, 0.0, ())
     assert second.tracks_ended == ()
+    # target 1 unmatched at frames 4 and 5: lost for 2 frames = 0.2 s; none after the second
+    assert (first.longest_loss_frames, first.longest_loss_s) == (2, pytest.approx(0.2))
+    assert second.longest_loss_s == 0.0
+
+
+def test_the_longest_loss_counts_consecutive_frames_only(case) -> None:
+    seq, gt, pred = case
+    # id 5 (on target 1) also missing at frames 6 and 8: one run 4-6 in the first window;
+    # in the second, target 1 was unmatched just before the change, so its gap is not a loss
+    pred = pred[~((pred["target_id"] == 5) & pred["frame"].isin([6, 8]))]
+    seq = prepare_sequence(gt, pred, N, 0.5)
+    first, second = lighting_robustness(
+        seq, clear_matches(seq), gt, pred, {}, _lighting(LABELS), _events(), FPS
+    ).changes
+    assert first.longest_loss_frames == 3  # frames 4, 5, 6 (the window ends at 6)
+    assert second.longest_loss_frames == 0  # target 1 was not matched at frame 6: not counted
 
 
 def test_a_tighter_recovery_distance_counts_the_drift(case) -> None:

@@ -230,3 +230,40 @@ def test_a_target_with_both_cues_unusable_is_lost_and_redetected(tmp_path):
     assert {t.target_id for targets in out for t in targets} == {0}
     last = out[-1][0]
     assert np.hypot(last.x - truth[-1, 0], last.y - truth[-1, 1]) < 0.25
+
+
+def _tracker_with_filters(positions, **params) -> ReferenceTracker:
+    """A reset tracker whose bank holds one filter per floor position, ids 0, 1, ..."""
+    scene, _, _ = walking_scene(1)
+    tracker = ReferenceTracker(particles=40 * len(positions), **params)
+    tracker.reset(scene)
+    for i, (x, y) in enumerate(positions):
+        tracker.bank_.add(i, (x, y, HEIGHT / 2), np.random.default_rng(i))
+    return tracker
+
+
+def test_a_matched_detection_weighs_particles_by_a_floor_gaussian():
+    from mhbench.trackers.common.detection import FloorDetections
+
+    tracker = _tracker_with_filters([(0.0, 0.0), (2.0, 0.0)], detection_sigma_m=0.2)
+    det = FloorDetections(np.array([[0.1, -0.1]]), np.array([0.9]), np.array([0]))
+    log = tracker._detection_log_likelihood(np.array([[0, 0]]), det)
+    states = tracker.bank_.states
+    d2 = (states[0, :, 0] - 0.1) ** 2 + (states[0, :, 1] + 0.1) ** 2
+    np.testing.assert_allclose(log[0], -0.5 * d2 / 0.04)
+    assert (log[1] == 0).all()  # the unmatched filter is left to its cues
+    off = _tracker_with_filters([(0.0, 0.0)], detection_sigma_m=0)
+    assert off._detection_log_likelihood(np.array([[0, 0]]), det) == 0.0
+
+
+def test_of_two_filters_on_one_person_the_one_without_a_detection_goes():
+    tracker = _tracker_with_filters([(0.0, 0.0), (0.3, 0.0)])
+    estimate = tracker.bank_.estimate()
+    # the older filter (0) lost its detection: it goes, not the younger
+    assert tracker._duplicates(estimate, np.array([[1, 0]])).tolist() == [True, False]
+    # neither has one: the younger goes
+    assert tracker._duplicates(estimate, np.zeros((0, 2), int)).tolist() == [False, True]
+    # both on detections: two people passing close, both stay
+    assert tracker._duplicates(estimate, np.array([[0, 0], [1, 1]])).tolist() == [False, False]
+    with pytest.raises(UserInputError, match="detection_sigma_m"):
+        ReferenceTracker(detection_sigma_m=-1).reset(walking_scene(1)[0])

@@ -12,10 +12,12 @@ Per frame, for the C cameras:
    fused colour and flow likelihoods (Eq. 5-9), estimate (Eq. 10), resample;
    then update each reference histogram from the views the target is seen
    in unoccluded (§3.1.3);
-4. on-line detection (§3.1.2, ``common.detection``): detections near a
-   target support it; a target without support for ``max_misses`` frames
-   is dropped, and so is the younger of two targets closer than
-   ``min_separation_m``; detections far from every target become
+4. on-line detection (§3.1.2, ``common.detection``), run before step 3:
+   detections matched to a target's prediction support it (and, with
+   ``detection_sigma_m``, weigh its particles); a target without support for
+   ``max_misses`` frames is dropped, and so is one of two targets closer than
+   ``min_separation_m`` (the one without a detection, else the younger);
+   detections far from every target become
    candidates, and a candidate seen ``n_init`` frames in a row becomes a new
    target, with reference histograms from its unoccluded views.
 
@@ -116,6 +118,11 @@ class ReferenceTracker(Tracker):
       this distance supports a target; ``n_init``: frames in a row a
       candidate needs to become a target; ``max_misses``: frames without
       support after which a target is dropped.
+    - ``detection_sigma_m``: a filter's matched detection (matched to its
+      prediction within ``gate_m``) weighs its particles by a floor Gaussian
+      of this std, next to the colour and flow cues; 0 is the paper's filter
+      (detections only support targets). Not in the paper: it brings the
+      per-axis error std from 13-25 cm to 4-13 cm (docs/reference-tracker.md).
     - ``flow``: ``dis``, ``farneback`` or ``none``; ``flow_scale``: its
       resolution (`preprocess.FlowConfig`).
     - ``histogram_bins``: (hue, saturation) bins; ``histogram_parts``: bands
@@ -170,6 +177,7 @@ class ReferenceTracker(Tracker):
         explain_scale: float = 1.6,
         min_free: float = 0.4,
         gate_m: float = 0.6,
+        detection_sigma_m: float = 0.1,
         n_init: int = 3,
         max_misses: int = 10,
         flow: str = "dis",
@@ -227,6 +235,7 @@ class ReferenceTracker(Tracker):
         self.explain_scale = explain_scale
         self.min_free = min_free
         self.gate_m = gate_m
+        self.detection_sigma_m = detection_sigma_m
         self.n_init = n_init
         self.max_misses = max_misses
         self.flow = flow
@@ -287,6 +296,11 @@ class ReferenceTracker(Tracker):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):
                 raise UserInputError(f"{where}: {name} must be a positive number, got {value!r}")
+        sigma = self.detection_sigma_m
+        if not (isinstance(sigma, int | float) and np.isfinite(sigma) and sigma >= 0):
+            raise UserInputError(
+                f"{where}: detection_sigma_m must be a number >= 0 (0: off), got {sigma!r}"
+            )
         if not 0.0 <= self.min_visible <= 1.0:
             raise UserInputError(
                 f"{where}: min_visible must be in [0, 1], got {self.min_visible!r}"
@@ -443,7 +457,7 @@ class ReferenceTracker(Tracker):
         return now
 
     def step(self, frame: MultiViewFrame) -> list[TrackedTarget]:
-        from mhbench.trackers.common import associate, detect_on_floor
+        from mhbench.trackers.common import detect_on_floor
 
         from .appearance import BinnedImage
         from .likelihood import CameraCues, MotionIntegral
@@ -504,43 +518,42 @@ class ReferenceTracker(Tracker):
             for img, v, m in zip(images, views, cue_masks, strict=True)
         ]
         t = self._tick("cues", t)
-        estimate = self._track(cues)
+        usable = ~rebuilding & ~unfit
+        det = None
+        if usable.sum() >= self.min_cameras:
+            det = detect_on_floor(
+                full,
+                self.projection_,
+                self.grid_,
+                self.occupancy_threshold,
+                self.min_cameras,
+                self.min_separation_m,
+                self.explained_,
+                min_free=self.min_free,
+                excluded=None
+                if usable.all()
+                else [np.full_like(m, not u) for m, u in zip(full, usable, strict=True)],
+            )
+            t = self._tick("detection", t)
+        estimate, matches = self._track(cues, det)
         t = time.perf_counter()
         if rebuilding.any():
             self._rebuild(images)
             t = self._tick("background_update", t)
-        usable = ~rebuilding & ~unfit
-        if usable.sum() < self.min_cameras:
+        if det is None:
             # detection suspended (§4.3): too few cameras with a background that fits the
             # light for the scan; the targets keep their support until it resumes
             return self._report()
-        det = detect_on_floor(
-            full,
-            self.projection_,
-            self.grid_,
-            self.occupancy_threshold,
-            self.min_cameras,
-            self.min_separation_m,
-            self.explained_,
-            min_free=self.min_free,
-            excluded=None
-            if usable.all()
-            else [np.full_like(m, not u) for m, u in zip(full, usable, strict=True)],
-        )
-        a = associate(estimate[:, :2], det.xy, self.gate_m)
         self.misses_ += 1
-        self.misses_[a.matches[:, 0]] = 0
-        self.score_[a.matches[:, 0]] = det.score[a.matches[:, 1]]
-        self._redetect(a.matches, det.xy)
+        self.misses_[matches[:, 0]] = 0
+        self.score_[matches[:, 0]] = det.score[matches[:, 1]]
+        self._redetect(matches, det.xy)
         drop = self.misses_ > self.max_misses
-        if len(estimate) > 1:  # two filters on one person: the younger one goes
-            gap = np.hypot(*(estimate[:, None, :2] - estimate[None, :, :2]).transpose(2, 0, 1))
-            close = np.triu(gap < self.min_separation_m, k=1)
-            drop |= close.any(axis=0)  # filters are in order of birth
+        drop |= self._duplicates(estimate, matches)
         for k in sorted(np.flatnonzero(drop).tolist(), reverse=True):
             self._drop(k)
         estimate = self.bank_.estimate() if self.bank_.ids else np.zeros((0, 6))
-        free = det.xy[a.unmatched_detections]
+        free = np.delete(det.xy, matches[:, 1], axis=0)
         if len(free) and len(estimate):  # not on top of a target that took another detection
             gap = np.hypot(*(free[:, None, :] - estimate[None, :, :2]).transpose(2, 0, 1))
             free = free[gap.min(axis=1) >= self.min_separation_m]
@@ -690,17 +703,28 @@ class ReferenceTracker(Tracker):
             self.bank_.states[k] = centre + self.rng_.standard_normal((n, 6)) * std
             self.bank_.weights[k] = 1.0 / n
 
-    def _track(self, cues: list[Any]) -> np.ndarray:
-        """Predict, weigh, estimate, resample every filter; update the references."""
+    def _track(self, cues: list[Any], det: Any) -> tuple[np.ndarray, np.ndarray]:
+        """Predict, weigh, estimate, resample every filter; update the references.
+
+        ``det``: this frame's `FloorDetections` (None while detection is suspended),
+        matched to the predictions within ``gate_m``. Returns the estimates (T, 6)
+        and the matches (k, 2) of filter index to detection index.
+        """
+        from mhbench.trackers.common import associate
+
         from .appearance import update_references
         from .likelihood import evaluate
 
         bank = self.bank_
+        no_matches = np.zeros((0, 2), dtype=np.int64)
         if not bank.ids:
-            return np.zeros((0, 6))
+            return np.zeros((0, 6)), no_matches
         t = time.perf_counter()
         bank.predict(self.dt_, self.rng_)
         predicted = bank.estimate()
+        matches = (
+            no_matches if det is None else associate(predicted[:, :2], det.xy, self.gate_m).matches
+        )
         occ = self._occlusion(predicted[:, :3])
         t = self._tick("occlusion", t)
         w_colour, w_flow = self._fusion_weights(predicted, occ)
@@ -718,7 +742,7 @@ class ReferenceTracker(Tracker):
             w_colour=w_colour,
             w_flow=w_flow,
         )
-        bank.update(res.log_global)
+        bank.update(res.log_global + self._detection_log_likelihood(matches, det))
         estimate = bank.estimate()
         bank.resample(self.rng_)
         t = self._tick("likelihood", t)
@@ -736,7 +760,38 @@ class ReferenceTracker(Tracker):
             min_visible=self.min_visible,
         )
         self._tick("appearance", t)
-        return estimate
+        return estimate, matches
+
+    def _detection_log_likelihood(self, matches: np.ndarray, det: Any) -> np.ndarray | float:
+        """(T, n) log-likelihood of each particle given its filter's matched detection:
+        an isotropic floor Gaussian of std ``detection_sigma_m`` around the detection
+        (0 for unmatched filters; 0 everywhere with ``detection_sigma_m`` = 0)."""
+        if not self.detection_sigma_m or not len(matches):
+            return 0.0
+        states = self.bank_.states
+        out = np.zeros(states.shape[:2])
+        k, d = matches[:, 0], matches[:, 1]
+        diff = states[k, :, :2] - det.xy[d][:, None, :]
+        out[k] = -0.5 * (diff**2).sum(axis=2) / self.detection_sigma_m**2
+        return out
+
+    def _duplicates(self, estimate: np.ndarray, matches: np.ndarray) -> np.ndarray:
+        """(T,) bool, the filters to drop as duplicates: of two filters closer than
+        ``min_separation_m`` on the floor, the one without a detection this frame, or
+        the younger when neither has one (filters are in order of birth). Two filters
+        on two detections are two people passing close, and both stay."""
+        drop = np.zeros(len(estimate), dtype=bool)
+        if len(estimate) < 2:
+            return drop
+        matched = np.zeros(len(estimate), dtype=bool)
+        matched[matches[:, 0]] = True
+        gap = np.hypot(*(estimate[:, None, :2] - estimate[None, :, :2]).transpose(2, 0, 1))
+        for i, j in zip(*np.nonzero(np.triu(gap < self.min_separation_m, k=1)), strict=True):
+            if drop[i] or drop[j]:
+                continue
+            if not (matched[i] and matched[j]):
+                drop[i if matched[j] else j] = True
+        return drop
 
     def _occlusion(self, centres: np.ndarray) -> Any:
         from .occlusion import occlusion_test
