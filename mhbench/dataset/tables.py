@@ -303,7 +303,7 @@ LIGHTING = TableSchema(
             "light_level",
             "float",
             "",
-            "relative light power factor (1 = the scenario's nominal lighting)",
+            "relative light level in this camera (1 = the scenario's nominal lighting)",
             minimum=0.0,
         ),
         Column(

@@ -37,11 +37,15 @@ class Render(Model):
 
 
 class LightingThresholds(Model):
-    """Thresholds that label a frame's lighting from the scheduled light level.
+    """Thresholds that label each image's lighting from its light level.
 
-    The light level is the power of all lights at that frame over their
-    nominal power (1 = the scenario's lighting as written; suns count as
-    strength times floor area).
+    The light level of a camera at a frame is the empty scene's mean linear
+    brightness in that camera over its brightness under the nominal lighting
+    (1 = the scenario's lighting as written), from each light's weight in the
+    camera, measured by calibration renders. Where every light follows the
+    same schedule, or with Workbench, it is the power of all lights over their
+    nominal power (suns count as strength times floor area). See
+    docs/dataset-format.md.
     """
 
     insufficient_below: float = Field(
