@@ -128,7 +128,7 @@ def test_bad_parameters_are_reported():
         ReferenceTracker(occlusion="maybe").reset(scene)
     with pytest.raises(UserInputError, match="n_init must be an int"):
         ReferenceTracker(n_init=0).reset(scene)
-    with pytest.raises(UserInputError, match="fusion_rules.*missing"):
+    with pytest.raises(UserInputError, match=r"fusion_rules.*missing"):
         ReferenceTracker(fusion_rules={"good/good": [1.0, 0.0]}).reset(scene)
     with pytest.raises(UserInputError, match="fusion rules: bad/bad: weights must be"):
         rules = {"good/good": [1, 0], "good/bad": [1, 0], "bad/good": [0, 1], "bad/bad": [-1, 0]}
@@ -257,13 +257,17 @@ def test_a_matched_detection_weighs_particles_by_a_floor_gaussian():
 
 
 def test_of_two_filters_on_one_person_the_one_without_a_detection_goes():
-    tracker = _tracker_with_filters([(0.0, 0.0), (0.3, 0.0)])
+    tracker = _tracker_with_filters([(0.0, 0.0), (0.15, 0.0)])
     estimate = tracker.bank_.estimate()
+    assert np.hypot(*(estimate[0, :2] - estimate[1, :2])) < tracker.duplicate_m
     # the older filter (0) lost its detection: it goes, not the younger
     assert tracker._duplicates(estimate, np.array([[1, 0]])).tolist() == [True, False]
     # neither has one: the younger goes
     assert tracker._duplicates(estimate, np.zeros((0, 2), int)).tolist() == [False, True]
     # both on detections: two people passing close, both stay
     assert tracker._duplicates(estimate, np.array([[0, 0], [1, 1]])).tolist() == [False, False]
+    # farther apart than duplicate_m: two people, whatever their detections
+    apart = _tracker_with_filters([(0.0, 0.0), (0.6, 0.0)])
+    assert not apart._duplicates(apart.bank_.estimate(), np.zeros((0, 2), int)).any()
     with pytest.raises(UserInputError, match="detection_sigma_m"):
         ReferenceTracker(detection_sigma_m=-1).reset(walking_scene(1)[0])

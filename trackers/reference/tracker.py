@@ -122,7 +122,11 @@ class ReferenceTracker(Tracker):
       prediction within ``gate_m``) weighs its particles by a floor Gaussian
       of this std, next to the colour and flow cues; 0 is the paper's filter
       (detections only support targets). Not in the paper: it brings the
-      per-axis error std from 13-25 cm to 4-13 cm (docs/reference-tracker.md).
+      per-axis error std from 13-25 cm to 4-8 cm (docs/reference-tracker.md).
+      ``duplicate_m``: two filters closer than this are one person (see
+      `_duplicates`). ``birth_scan``: newcomers come from a second scan with
+      the tracked targets' regions explained (§3.1.2 "cells taken by
+      existing targets"), which keeps ghosts from being born.
     - ``flow``: ``dis``, ``farneback`` or ``none``; ``flow_scale``: its
       resolution (`preprocess.FlowConfig`).
     - ``histogram_bins``: (hue, saturation) bins; ``histogram_parts``: bands
@@ -173,11 +177,13 @@ class ReferenceTracker(Tracker):
         occupancy_threshold: float = 0.25,
         min_cameras: int = 2,
         min_separation_m: float = 0.5,
-        detect_box_m: float = 0.3,
+        detect_box_m: float = 0.25,
         explain_scale: float = 1.6,
         min_free: float = 0.4,
         gate_m: float = 0.6,
-        detection_sigma_m: float = 0.1,
+        detection_sigma_m: float = 0.2,
+        duplicate_m: float = 0.3,
+        birth_scan: bool = True,
         n_init: int = 3,
         max_misses: int = 10,
         flow: str = "dis",
@@ -236,6 +242,8 @@ class ReferenceTracker(Tracker):
         self.min_free = min_free
         self.gate_m = gate_m
         self.detection_sigma_m = detection_sigma_m
+        self.duplicate_m = duplicate_m
+        self.birth_scan = birth_scan
         self.n_init = n_init
         self.max_misses = max_misses
         self.flow = flow
@@ -292,7 +300,7 @@ class ReferenceTracker(Tracker):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise UserInputError(f"{where}: {name} must be an int >= 1, got {value!r}")
-        for name in ("box_width_m", "box_depth_m", "box_height_m", "gate_m"):
+        for name in ("box_width_m", "box_depth_m", "box_height_m", "gate_m", "duplicate_m"):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):
                 raise UserInputError(f"{where}: {name} must be a positive number, got {value!r}")
@@ -554,6 +562,23 @@ class ReferenceTracker(Tracker):
             self._drop(k)
         estimate = self.bank_.estimate() if self.bank_.ids else np.zeros((0, 6))
         free = np.delete(det.xy, matches[:, 1], axis=0)
+        if len(free) and len(estimate) and self.birth_scan:
+            # §3.1.2 "cells taken by existing targets": scan again with the tracked
+            # targets' regions explained from the start, so that a newcomer must be seen
+            # in min_cameras cameras outside them (a ghost, where the lines of sight of
+            # tracked people cross, is not)
+            taken = self._target_regions(images, 0.0)
+            free = detect_on_floor(
+                full,
+                self.projection_,
+                self.grid_,
+                self.occupancy_threshold,
+                self.min_cameras,
+                self.min_separation_m,
+                self.explained_,
+                min_free=self.min_free,
+                excluded=[r | ~u for r, u in zip(taken, usable, strict=True)],
+            ).xy
         if len(free) and len(estimate):  # not on top of a target that took another detection
             gap = np.hypot(*(free[:, None, :] - estimate[None, :, :2]).transpose(2, 0, 1))
             free = free[gap.min(axis=1) >= self.min_separation_m]
@@ -777,7 +802,7 @@ class ReferenceTracker(Tracker):
 
     def _duplicates(self, estimate: np.ndarray, matches: np.ndarray) -> np.ndarray:
         """(T,) bool, the filters to drop as duplicates: of two filters closer than
-        ``min_separation_m`` on the floor, the one without a detection this frame, or
+        ``duplicate_m`` on the floor, the one without a detection this frame, or
         the younger when neither has one (filters are in order of birth). Two filters
         on two detections are two people passing close, and both stay."""
         drop = np.zeros(len(estimate), dtype=bool)
@@ -786,7 +811,7 @@ class ReferenceTracker(Tracker):
         matched = np.zeros(len(estimate), dtype=bool)
         matched[matches[:, 0]] = True
         gap = np.hypot(*(estimate[:, None, :2] - estimate[None, :, :2]).transpose(2, 0, 1))
-        for i, j in zip(*np.nonzero(np.triu(gap < self.min_separation_m, k=1)), strict=True):
+        for i, j in zip(*np.nonzero(np.triu(gap < self.duplicate_m, k=1)), strict=True):
             if drop[i] or drop[j]:
                 continue
             if not (matched[i] and matched[j]):
