@@ -271,3 +271,28 @@ def test_of_two_filters_on_one_person_the_one_without_a_detection_goes():
     assert not apart._duplicates(apart.bank_.estimate(), np.zeros((0, 2), int)).any()
     with pytest.raises(UserInputError, match="detection_sigma_m"):
         ReferenceTracker(detection_sigma_m=-1).reset(walking_scene(1)[0])
+
+
+def test_newcomers_come_from_outside_the_tracked_targets():
+    scene, frames, truth = walking_scene(1)
+    tracker = ReferenceTracker(particles=200)
+    tracker.reset(scene)
+    tracker.bank_.add(0, (*truth[0], HEIGHT / 2), np.random.default_rng(0))
+    images = [frames[0].images[c.name] for c in scene.cameras]
+    masks = [bg.apply(img) for bg, img in zip(tracker.backgrounds_, images, strict=True)]
+    usable = np.ones(len(images), dtype=bool)
+    # a detection no filter took, 0.6 m from the tracked person (beyond min_separation_m):
+    # its pixels are the tracked person's, so the second scan finds nobody there
+    ghost = np.array([[truth[0][0], truth[0][1] + 0.6]])
+    assert len(tracker._newcomers(ghost, masks, usable, images)) == 0
+    tracker.birth_scan = False  # without the second scan it would be a candidate
+    assert len(tracker._newcomers(ghost, masks, usable, images)) == 1
+    # a second person 1.5 m away is a newcomer with the scan on
+    tracker.birth_scan = True
+    second = [img.copy() for img in images]
+    for cam, img in zip(scene.cameras, second, strict=True):
+        paint(cam, img, (truth[0][0] + 1.5, truth[0][1] - 1.0))
+    masks = [bg.apply(img) for bg, img in zip(tracker.backgrounds_, second, strict=True)]
+    found = tracker._newcomers(ghost, masks, usable, second)
+    assert len(found) == 1
+    assert np.hypot(*(found[0] - (truth[0][0] + 1.5, truth[0][1] - 1.0))) < 0.2

@@ -560,16 +560,35 @@ class ReferenceTracker(Tracker):
         drop |= self._duplicates(estimate, matches)
         for k in sorted(np.flatnonzero(drop).tolist(), reverse=True):
             self._drop(k)
+        free = self._newcomers(np.delete(det.xy, matches[:, 1], axis=0), full, usable, images)
+        self._births(free, cues)
+        self._tick("detection", t)
+        return self._report()
+
+    def _newcomers(
+        self,
+        free: np.ndarray,
+        masks: list[np.ndarray],
+        usable: np.ndarray,
+        images: list[np.ndarray],
+    ) -> np.ndarray:
+        """Floor points (k, 2) where someone no filter tracks may stand, from the
+        detections (k', 2) no filter took, this frame's foreground ``masks`` and the
+        (C,) bool cameras ``usable`` for the scan.
+
+        With ``birth_scan`` the scan runs again with every tracked target's region
+        explained from the start (§3.1.2: "cells taken by existing targets"): a
+        newcomer is seen in ``min_cameras`` cameras outside them, a ghost where the
+        lines of sight of tracked people cross is not. Points closer than
+        ``min_separation_m`` to a target are left out either way.
+        """
+        from mhbench.trackers.common import detect_on_floor
+
         estimate = self.bank_.estimate() if self.bank_.ids else np.zeros((0, 6))
-        free = np.delete(det.xy, matches[:, 1], axis=0)
         if len(free) and len(estimate) and self.birth_scan:
-            # §3.1.2 "cells taken by existing targets": scan again with the tracked
-            # targets' regions explained from the start, so that a newcomer must be seen
-            # in min_cameras cameras outside them (a ghost, where the lines of sight of
-            # tracked people cross, is not)
             taken = self._target_regions(images, 0.0)
             free = detect_on_floor(
-                full,
+                masks,
                 self.projection_,
                 self.grid_,
                 self.occupancy_threshold,
@@ -582,9 +601,7 @@ class ReferenceTracker(Tracker):
         if len(free) and len(estimate):  # not on top of a target that took another detection
             gap = np.hypot(*(free[:, None, :] - estimate[None, :, :2]).transpose(2, 0, 1))
             free = free[gap.min(axis=1) >= self.min_separation_m]
-        self._births(free, cues)
-        self._tick("detection", t)
-        return self._report()
+        return free
 
     def _watch_lighting(self, images: list[np.ndarray]) -> None:
         """Classify each camera's lighting (every ``light_every`` frames, §4.1-4.2) and, with
