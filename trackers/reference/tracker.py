@@ -579,13 +579,16 @@ class ReferenceTracker(Tracker):
         With ``birth_scan`` the scan runs again with every tracked target's region
         explained from the start (§3.1.2: "cells taken by existing targets"): a
         newcomer is seen in ``min_cameras`` cameras outside them, a ghost where the
-        lines of sight of tracked people cross is not. Points closer than
-        ``min_separation_m`` to a target are left out either way.
+        lines of sight of tracked people cross is not; its points are left out
+        closer than ``duplicate_m`` to a target (one track on two people walking
+        side by side splits), the others closer than ``min_separation_m``.
         """
         from mhbench.trackers.common import detect_on_floor
 
         estimate = self.bank_.estimate() if self.bank_.ids else np.zeros((0, 6))
+        keep_off = self.min_separation_m
         if len(free) and len(estimate) and self.birth_scan:
+            keep_off = self.duplicate_m  # seen outside every tracked region already
             taken = self._target_regions(images, 0.0)
             free = detect_on_floor(
                 masks,
@@ -600,7 +603,7 @@ class ReferenceTracker(Tracker):
             ).xy
         if len(free) and len(estimate):  # not on top of a target that took another detection
             gap = np.hypot(*(free[:, None, :] - estimate[None, :, :2]).transpose(2, 0, 1))
-            free = free[gap.min(axis=1) >= self.min_separation_m]
+            free = free[gap.min(axis=1) >= keep_off]
         return free
 
     def _watch_lighting(self, images: list[np.ndarray]) -> None:
