@@ -25,10 +25,10 @@ from mhbench.trackers.common import (
     BackgroundModel,
     BoxModel,
     ConstantVelocityKalman,
+    DetectionScan,
     FloorGrid,
     ForegroundParams,
     associate,
-    detect_on_floor,
     project_grid,
 )
 
@@ -171,6 +171,15 @@ class OccupancyKalmanTracker(Tracker):
             self.box_height_m,
         )
         self.explained_ = project_grid(self.grid_, slim, scene.cameras, 0.0)
+        self.scan_ = DetectionScan(
+            self.projection_,
+            self.grid_,
+            self.occupancy_threshold,
+            self.min_cameras,
+            self.min_separation_m,
+            self.explained_,
+            self.min_free,
+        )
         fg = ForegroundParams.from_attributes(self)
         self.camera_names_ = tuple(c.name for c in scene.cameras)
         self.backgrounds_ = [
@@ -213,17 +222,7 @@ class OccupancyKalmanTracker(Tracker):
         masks = self.foreground(frame)
         # A camera whose mask is mostly foreground sees a light its reference does not fit.
         untrusted = [np.full_like(m, m.mean() > self.max_foreground) for m in masks]
-        det = detect_on_floor(
-            masks,
-            self.projection_,
-            self.grid_,
-            self.occupancy_threshold,
-            self.min_cameras,
-            self.min_separation_m,
-            self.explained_,
-            min_free=self.min_free,
-            excluded=untrusted,
-        )
+        det = self.scan_(masks, excluded=untrusted)
         if len(self.x_):
             self.x_, self.P_ = self.kf_.predict(self.x_, self.P_)
         a = associate(self.x_[:, :2], det.xy, self.gate_m)

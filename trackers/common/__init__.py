@@ -13,7 +13,7 @@
 
 from mhbench.trackers.common.association import Assignment, associate
 from mhbench.trackers.common.background import BackgroundModel, ForegroundParams, foreground_mask
-from mhbench.trackers.common.detection import FloorDetections, detect_on_floor
+from mhbench.trackers.common.detection import DetectionScan, FloorDetections, detect_on_floor
 from mhbench.trackers.common.floor_grid import BoxModel, FloorGrid, GridProjection, project_grid
 from mhbench.trackers.common.kalman import ConstantVelocityKalman
 from mhbench.trackers.common.occupancy import OccupancyMap, occupancy
@@ -23,6 +23,7 @@ __all__ = [
     "BackgroundModel",
     "BoxModel",
     "ConstantVelocityKalman",
+    "DetectionScan",
     "FloorDetections",
     "FloorGrid",
     "ForegroundParams",

@@ -29,7 +29,7 @@ from mhbench.errors import UserInputError
 from mhbench.trackers.common.floor_grid import FloorGrid, GridProjection
 from mhbench.trackers.common.occupancy import OccupancyCounts
 
-__all__ = ["FloorDetections", "detect_on_floor"]
+__all__ = ["DetectionScan", "FloorDetections", "detect_on_floor"]
 
 
 @dataclass(frozen=True)
@@ -105,3 +105,33 @@ def detect_on_floor(
         np.array(score, dtype=np.float64),
         np.array(cell, dtype=np.int64),
     )
+
+
+@dataclass(frozen=True)
+class DetectionScan:
+    """`detect_on_floor` with a tracker's fixed inputs bound: the grid, its two box
+    projections and the thresholds (see there); call it with one frame's masks."""
+
+    projection: GridProjection
+    grid: FloorGrid
+    threshold: float
+    min_cameras: int = 2
+    min_separation_m: float = 0.5
+    explained: GridProjection | None = None
+    min_free: float = 0.5
+
+    def __call__(
+        self, masks: Sequence[np.ndarray], excluded: Sequence[np.ndarray] | None = None
+    ) -> FloorDetections:
+        """The detections in ``masks`` (one (H, W) per camera); ``excluded`` as there."""
+        return detect_on_floor(
+            masks,
+            self.projection,
+            self.grid,
+            self.threshold,
+            self.min_cameras,
+            self.min_separation_m,
+            self.explained,
+            min_free=self.min_free,
+            excluded=excluded,
+        )

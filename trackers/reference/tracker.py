@@ -358,6 +358,7 @@ class ReferenceTracker(Tracker):
         from mhbench.trackers.common import (
             BackgroundModel,
             BoxModel,
+            DetectionScan,
             FloorGrid,
             ForegroundParams,
             project_grid,
@@ -390,6 +391,15 @@ class ReferenceTracker(Tracker):
         self.grid_ = FloorGrid.over(scene.tracking_area, self.cell_m, self.margin_m)
         self.projection_ = project_grid(self.grid_, box, cams, self.min_in_view)
         self.explained_ = project_grid(self.grid_, wide, cams, 0.0)
+        self.scan_ = DetectionScan(
+            self.projection_,
+            self.grid_,
+            self.occupancy_threshold,
+            self.min_cameras,
+            self.min_separation_m,
+            self.explained_,
+            self.min_free,
+        )
         fg = ForegroundParams.from_attributes(self)
         self.plates_ = scene.backgrounds
         self.backgrounds_ = [
@@ -465,8 +475,6 @@ class ReferenceTracker(Tracker):
         return now
 
     def step(self, frame: MultiViewFrame) -> list[TrackedTarget]:
-        from mhbench.trackers.common import detect_on_floor
-
         from .appearance import BinnedImage
         from .likelihood import CameraCues, MotionIntegral
 
@@ -529,16 +537,9 @@ class ReferenceTracker(Tracker):
         usable = ~rebuilding & ~unfit
         det = None
         if usable.sum() >= self.min_cameras:
-            det = detect_on_floor(
+            det = self.scan_(
                 full,
-                self.projection_,
-                self.grid_,
-                self.occupancy_threshold,
-                self.min_cameras,
-                self.min_separation_m,
-                self.explained_,
-                min_free=self.min_free,
-                excluded=None
+                None
                 if usable.all()
                 else [np.full_like(m, not u) for m, u in zip(full, usable, strict=True)],
             )
@@ -583,24 +584,12 @@ class ReferenceTracker(Tracker):
         closer than ``duplicate_m`` to a target (one track on two people walking
         side by side splits), the others closer than ``min_separation_m``.
         """
-        from mhbench.trackers.common import detect_on_floor
-
         estimate = self.bank_.estimate() if self.bank_.ids else np.zeros((0, 6))
         keep_off = self.min_separation_m
         if len(free) and len(estimate) and self.birth_scan:
             keep_off = self.duplicate_m  # seen outside every tracked region already
             taken = self._target_regions(images, 0.0)
-            free = detect_on_floor(
-                masks,
-                self.projection_,
-                self.grid_,
-                self.occupancy_threshold,
-                self.min_cameras,
-                self.min_separation_m,
-                self.explained_,
-                min_free=self.min_free,
-                excluded=[r | ~u for r, u in zip(taken, usable, strict=True)],
-            ).xy
+            free = self.scan_(masks, [r | ~u for r, u in zip(taken, usable, strict=True)]).xy
         if len(free) and len(estimate):  # not on top of a target that took another detection
             gap = np.hypot(*(free[:, None, :] - estimate[None, :, :2]).transpose(2, 0, 1))
             free = free[gap.min(axis=1) >= keep_off]
