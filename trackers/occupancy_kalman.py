@@ -171,14 +171,8 @@ class OccupancyKalmanTracker(Tracker):
             self.box_height_m,
         )
         self.explained_ = project_grid(self.grid_, slim, scene.cameras, 0.0)
-        self.scan_ = DetectionScan(
-            self.projection_,
-            self.grid_,
-            self.occupancy_threshold,
-            self.min_cameras,
-            self.min_separation_m,
-            self.explained_,
-            self.min_free,
+        self.scan_ = DetectionScan.from_attributes(
+            self, self.projection_, self.grid_, self.explained_
         )
         fg = ForegroundParams.from_attributes(self)
         self.camera_names_ = tuple(c.name for c in scene.cameras)

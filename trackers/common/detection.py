@@ -120,6 +120,22 @@ class DetectionScan:
     explained: GridProjection | None = None
     min_free: float = 0.5
 
+    @classmethod
+    def from_attributes(
+        cls, owner: object, projection: GridProjection, grid: FloorGrid, explained: GridProjection
+    ) -> DetectionScan:
+        """The scan of a tracker with attributes ``occupancy_threshold``, ``min_cameras``,
+        ``min_separation_m`` and ``min_free`` (the trackers' parameter names)."""
+        return cls(
+            projection,
+            grid,
+            owner.occupancy_threshold,  # type: ignore[attr-defined]
+            owner.min_cameras,  # type: ignore[attr-defined]
+            owner.min_separation_m,  # type: ignore[attr-defined]
+            explained,
+            owner.min_free,  # type: ignore[attr-defined]
+        )
+
     def __call__(
         self, masks: Sequence[np.ndarray], excluded: Sequence[np.ndarray] | None = None
     ) -> FloorDetections:

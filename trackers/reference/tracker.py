@@ -391,14 +391,8 @@ class ReferenceTracker(Tracker):
         self.grid_ = FloorGrid.over(scene.tracking_area, self.cell_m, self.margin_m)
         self.projection_ = project_grid(self.grid_, box, cams, self.min_in_view)
         self.explained_ = project_grid(self.grid_, wide, cams, 0.0)
-        self.scan_ = DetectionScan(
-            self.projection_,
-            self.grid_,
-            self.occupancy_threshold,
-            self.min_cameras,
-            self.min_separation_m,
-            self.explained_,
-            self.min_free,
+        self.scan_ = DetectionScan.from_attributes(
+            self, self.projection_, self.grid_, self.explained_
         )
         fg = ForegroundParams.from_attributes(self)
         self.plates_ = scene.backgrounds
