@@ -80,3 +80,22 @@ def test_local_mask_grows_the_target_regions() -> None:
     grown = local_mask(region, 2)
     assert grown.sum() == 25 and grown[8:13, 13:18].all()
     assert np.array_equal(local_mask(region, 0), region)
+
+
+def test_a_light_still_dimming_during_the_rebuild_ends_in_the_last_frame() -> None:
+    """With ``refresh`` every free pixel follows the dimming; without, the first frame stays."""
+    rng = np.random.default_rng(1)
+    base = rng.integers(100, 200, size=(H, W, 3)).astype(np.float64)
+    frames = [_scene((base * g).astype(np.uint8), x0) for g, x0 in ((0.9, 2), (0.7, 4), (0.5, 8))]
+    fresh, paper = BackgroundRebuilder(), BackgroundRebuilder(refresh=False)
+    for r in (fresh, paper):
+        r.start(*frames[0])
+        for image, region in frames[1:]:
+            r.update(image, region)
+    last = (base * 0.5).astype(np.uint8)
+    free = ~frames[-1][1]
+    assert np.array_equal(fresh.reference[free], last[free])
+    # the paper's Eq. 15 keeps the 0.9 light where the target never stood
+    never = free & ~frames[0][1] & ~frames[1][1]
+    assert np.array_equal(paper.reference[never], (base * 0.9).astype(np.uint8)[never])
+    assert np.array_equal(fresh.covered, paper.covered)  # D(t) of Eq. 16 either way

@@ -73,9 +73,16 @@ class BackgroundRebuilder:
 
     ``reference``: (H, W, 3) uint8, the image being rebuilt (valid on
     ``covered``); ``covered``: (H, W) bool, ``D(t)``.
+
+    ``refresh`` (not in the paper): each frame also retakes every pixel no
+    target occupies, so the reference ends as the latest view of each pixel.
+    For a step change this is Eq. 15 (the light no longer changes); for a
+    light that dims over a second (``paper-lighting-fusion``) the pixels taken
+    at the start would otherwise keep a brightness the room has left.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, refresh: bool = True) -> None:
+        self.refresh = refresh
         self.reference: np.ndarray | None = None
         self.covered: np.ndarray | None = None
         self._previous: np.ndarray | None = None
@@ -102,7 +109,8 @@ class BackgroundRebuilder:
         if self.covered is None or self._previous is None or self.reference is None:
             raise RuntimeError("BackgroundRebuilder.update before start")
         exposed = self._previous & ~occupied  # h_L = L(t-1) \ (L(t) ∩ L(t-1))
-        self.reference[exposed] = image[exposed]
+        take = ~occupied if self.refresh else exposed  # refresh: every free pixel
+        self.reference[take] = image[take]
         self.covered |= exposed
         self._previous = occupied.copy()
         return bool(self.covered.all())

@@ -154,7 +154,9 @@ class ReferenceTracker(Tracker):
       plate each frame); ``light_every``: frames between classifications;
       ``light_confirm``: frames a new class must last; ``rebuild_margin_m``:
       growth of the target boxes for the regions and local masks;
-      ``rebuild_max_s``: longest rebuild; ``max_foreground``: foreground
+      ``rebuild_max_s``: longest rebuild; ``rebuild_refresh``: retake every
+      free pixel each frame of a rebuild (`BackgroundRebuilder`);
+      ``max_foreground``: foreground
       share above which a camera's reference no longer fits the light.
     - ``accel_std``: CWNA acceleration noise in x and y, m/s²; ``smoothing``:
       exponential smoothing factor of the output, 1 = none.
@@ -214,6 +216,7 @@ class ReferenceTracker(Tracker):
         light_confirm: int = 2,
         rebuild_margin_m: float = 0.15,
         rebuild_max_s: float = 1.0,
+        rebuild_refresh: bool = True,
         max_foreground: float = 0.25,
         accel_std: float = 5.0,
         smoothing: float = 1.0,
@@ -274,6 +277,7 @@ class ReferenceTracker(Tracker):
         self.light_confirm = light_confirm
         self.rebuild_margin_m = rebuild_margin_m
         self.rebuild_max_s = rebuild_max_s
+        self.rebuild_refresh = rebuild_refresh
         self.max_foreground = max_foreground
         self.accel_std = accel_std
         self.smoothing = smoothing
@@ -452,7 +456,7 @@ class ReferenceTracker(Tracker):
 
         self.light_classes_: list[str] | None = None
         self.light_detector_ = LightChangeDetector(confirm=self.light_confirm)
-        self.rebuilders_ = [BackgroundRebuilder() for _ in cams]
+        self.rebuilders_ = [BackgroundRebuilder(self.rebuild_refresh) for _ in cams]
         self.rebuild_frames_ = np.zeros(len(cams), dtype=np.int64)
         self.known_background_: list[np.ndarray | None] = [None] * len(cams)
         self.relit_: list[np.ndarray | None] = [None] * len(cams)
