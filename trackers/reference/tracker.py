@@ -42,34 +42,18 @@ and stops while fewer than ``min_cameras`` fit. ``background_update`` off
 keeps the old reference. docs/reference-tracker.md maps every step to the
 paper and gives the measured ablations per scenario.
 
-Ablations: ``flow="none"`` or ``w_flow=0`` (no flow), ``occlusion="off"``
+Ablations: ``detection_sigma_m=0`` (the paper's filter: detections only
+support targets), ``birth_scan=False``, ``flow="none"`` or ``w_flow=0`` (no flow), ``occlusion="off"``
 (every view in frame weighs 1 and updates the appearance), ``appearance_rate
 = 0`` (references frozen at detection), ``foreground_cues=False``,
 ``histogram_parts=1`` (the paper's single histogram), ``likelihood_form
 ="paper_log"`` (Eq. 6 as printed), ``fusion="sum"`` (Eq. 9 as printed),
 ``smoothing=1`` (no output smoothing).
 
-Measured before the rule bank and the background update were wired (no
-lighting model; docs/reference-tracker.md has the figures of this version)
-with ``benchmarks/reference_modules.py --section tracker --ablations
---tracker-params '{"histogram_scale": 0.5}'`` on ``paper-five-targets``
-(320x240, 300 frames)::
-
-    variant                          MOTA   IDF1  IDSW  RMSE x  RMSE y
-    reference (defaults)            0.888  0.883     9   0.136   0.174
-    no flow                         0.900  0.883     9   0.178   0.168
-    no occlusion test               0.829  0.803     6   0.164   0.173
-    references frozen at detection  0.827  0.632    19   0.108   0.158
-    one histogram per view          0.864  0.806    12   0.140   0.148
-    no foreground in the cues       0.803  0.710    16   0.173   0.295
-    printed Eq. 6                   0.783  0.710    14   0.171   0.229
-    printed Eq. 9 (sum)             0.834  0.830    17   0.166   0.227
-
-The ``occupancy-kalman`` baseline scores MOTA 0.919, IDF1 0.907 on the same
-sequence: this first assembly does not beat it yet. At 640x480 (4 cameras,
-4 targets, 1000 particles) a frame cost 63 ms of CPU (112 ms wall while
-other jobs kept the two cores busy); of that time the foreground masks take
-about 40% and the detection scan about 20% (cProfile).
+Measured (docs/reference-tracker.md has every dataset and ablation, with the
+commands): ``paper-five-targets`` rendered with Cycles at 640x480, defaults:
+MOTA 0.993, IDF1 0.996, no id switch, per-target error std 4-7 cm in x and y;
+17.8 frames/s on the two-core machine (``benchmarks/reference_speed.py``).
 """
 
 from __future__ import annotations
@@ -122,7 +106,8 @@ class ReferenceTracker(Tracker):
       prediction within ``gate_m``) weighs its particles by a floor Gaussian
       of this std, next to the colour and flow cues; 0 is the paper's filter
       (detections only support targets). Not in the paper: it brings the
-      per-axis error std from 13-25 cm to 4-8 cm (docs/reference-tracker.md).
+      worst per-target error std on paper-five-targets 640x480 from 16-18 cm to
+      6-7 cm (docs/reference-tracker.md).
       ``duplicate_m``: two filters closer than this are one person (see
       `_duplicates`). ``birth_scan``: newcomers come from a second scan with
       the tracked targets' regions explained (§3.1.2 "cells taken by
