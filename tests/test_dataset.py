@@ -621,3 +621,15 @@ def test_floats_round_trip_exactly(values: list[float]) -> None:
     assert back["x"].tolist() == values  # exact, -0.0 == 0.0 aside
     assert np.array_equal(np.signbit(back["x"].to_numpy()), np.signbit(np.array(values)))
     assert format_csv(PREDICTIONS, back) == data
+
+
+def test_a_table_without_rows_or_columns_is_written_with_its_header(tmp_path: Path) -> None:
+    """A scene without humans has no trajectory or visibility rows at all."""
+    w = DatasetWriter(tmp_path / "ds")
+    table = w.write_table("trajectories", pd.DataFrame())
+    assert len(table) == 0
+    header = (w.staging / "ground_truth" / "trajectories.csv").read_text().splitlines()
+    assert header == [",".join(TABLES["trajectories"].column_names)]
+    with pytest.raises(UserInputError, match="missing column"):  # columns but not these: refused
+        w.write_table("trajectories", pd.DataFrame({"frame": []}))
+    w.abort()

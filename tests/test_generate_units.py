@@ -196,6 +196,11 @@ def test_events_from_visibility_lighting_and_area() -> None:
     )
 
 
+def test_events_of_a_scene_without_humans_are_its_light_changes() -> None:
+    ev = events_table(pd.DataFrame(), ["good", "insufficient", "insufficient"], {}, 3)
+    assert sorted(map(tuple, ev.itertuples(index=False))) == [("light_change", -1, "", 1, 1)]
+
+
 def test_progress_records_checksums(tmp_path: Path) -> None:
     root = tmp_path / "dataset"
     (root / "frames").mkdir(parents=True)

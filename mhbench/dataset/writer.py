@@ -164,6 +164,8 @@ class DatasetWriter:
         schema = TABLES.get(name)
         if schema is None:
             raise UserInputError(f"unknown table {name!r}; expected one of {', '.join(TABLES)}")
+        if df.empty and len(df.columns) == 0:  # no rows at all (e.g. a scene without humans)
+            df = pd.DataFrame(columns=list(schema.column_names))
         table = validate_table(schema, df, source=schema.relpath)
         atomic_write_bytes(self.path(schema.relpath), lambda: format_csv(schema, table))
         return table

@@ -242,7 +242,8 @@ def events_table(
     inside the tracking area.
     """
     rows = []
-    for (cam, tid), g in visibility.groupby(["camera", "target_id"], sort=True):
+    per_view = visibility.groupby(["camera", "target_id"], sort=True) if len(visibility) else ()
+    for (cam, tid), g in per_view:
         g = g.sort_values("frame")
         occluded = np.zeros(n_frames, dtype=bool)
         frames = g["frame"].to_numpy()
