@@ -16,10 +16,10 @@ Per frame, for the C cameras:
    detections matched to a target's prediction support it (and, with
    ``detection_sigma_m``, weigh its particles); a target without support for
    ``max_misses`` frames is dropped, and so is one of two targets closer than
-   ``min_separation_m`` (the one without a detection, else the younger);
-   detections far from every target become
-   candidates, and a candidate seen ``n_init`` frames in a row becomes a new
-   target, with reference histograms from its unoccluded views.
+   ``duplicate_m`` (the one without a detection, else the younger); what a
+   second scan with the tracked targets explained still finds becomes a
+   candidate (``birth_scan``), and a candidate seen ``n_init`` frames in a row
+   becomes a new target, with reference histograms from its unoccluded views.
 
 The modality weights of Eq. 9 come from the rule bank of §4.4 (`fusion`) when
 ``rule_fusion`` is on: the colour cue is usable where the lighting
@@ -43,9 +43,10 @@ keeps the old reference. docs/reference-tracker.md maps every step to the
 paper and gives the measured ablations per scenario.
 
 Ablations: ``detection_sigma_m=0`` (the paper's filter: detections only
-support targets), ``birth_scan=False``, ``flow="none"`` or ``w_flow=0`` (no flow), ``occlusion="off"``
-(every view in frame weighs 1 and updates the appearance), ``appearance_rate
-= 0`` (references frozen at detection), ``foreground_cues=False``,
+support targets), ``birth_scan=False``, ``flow="none"`` or ``w_flow=0`` (no
+flow), ``occlusion="off"`` (every view in frame weighs 1 and updates the
+appearance), ``appearance_rate=0`` (references frozen at detection),
+``foreground_cues=False``,
 ``histogram_parts=1`` (the paper's single histogram), ``likelihood_form
 ="paper_log"`` (Eq. 6 as printed), ``fusion="sum"`` (Eq. 9 as printed),
 ``smoothing=1`` (no output smoothing).
