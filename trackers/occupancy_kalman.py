@@ -34,6 +34,8 @@ from mhbench.trackers.common import (
 
 __all__ = ["OccupancyKalmanTracker"]
 
+_FG = ForegroundParams()  # the fg_* parameters' defaults
+
 
 class OccupancyKalmanTracker(Tracker):
     """Background subtraction, floor-occupancy scan, Hungarian association, Kalman filter.
@@ -93,13 +95,13 @@ class OccupancyKalmanTracker(Tracker):
         max_misses: int = 8,
         accel_std: float = 1.0,
         meas_std: float = 0.1,
-        fg_min_difference: float = 24.0,
-        fg_chroma: float = 0.12,
-        fg_dark_ratio: float = 0.55,
-        fg_bright_ratio: float = 1.6,
-        fg_blur_px: int = 5,
-        fg_open_px: int = 3,
-        fg_close_px: int = 7,
+        fg_min_difference: float = _FG.min_difference,
+        fg_chroma: float = _FG.chroma,
+        fg_dark_ratio: float = _FG.dark_ratio,
+        fg_bright_ratio: float = _FG.bright_ratio,
+        fg_blur_px: int = _FG.blur_px,
+        fg_open_px: int = _FG.open_px,
+        fg_close_px: int = _FG.close_px,
         n_median_frames: int = 25,
     ) -> None:
         self.cell_m = cell_m

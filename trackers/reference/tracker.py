@@ -67,8 +67,11 @@ import numpy as np
 
 from mhbench.errors import UserInputError
 from mhbench.tracker import MultiViewFrame, SceneInfo, TrackedTarget, Tracker
+from mhbench.trackers.common.background import ForegroundParams
 
 __all__ = ["DEFAULT_TRACKER_RULES", "ReferenceTracker"]
+
+_FG = ForegroundParams()  # the fg_* parameters' defaults
 
 _OCCLUSION = ("hull", "obb", "aabb", "off")
 _PLATES = ("initial", "all")
@@ -206,13 +209,13 @@ class ReferenceTracker(Tracker):
         max_foreground: float = 0.25,
         accel_std: float = 5.0,
         smoothing: float = 1.0,
-        fg_min_difference: float = 24.0,
-        fg_chroma: float = 0.12,
-        fg_dark_ratio: float = 0.55,
-        fg_bright_ratio: float = 1.6,
-        fg_blur_px: int = 5,
-        fg_open_px: int = 3,
-        fg_close_px: int = 7,
+        fg_min_difference: float = _FG.min_difference,
+        fg_chroma: float = _FG.chroma,
+        fg_dark_ratio: float = _FG.dark_ratio,
+        fg_bright_ratio: float = _FG.bright_ratio,
+        fg_blur_px: int = _FG.blur_px,
+        fg_open_px: int = _FG.open_px,
+        fg_close_px: int = _FG.close_px,
         n_median_frames: int = 25,
     ) -> None:
         self.particles = particles
@@ -350,7 +353,6 @@ class ReferenceTracker(Tracker):
             BoxModel,
             DetectionScan,
             FloorGrid,
-            ForegroundParams,
             project_grid,
         )
 
