@@ -261,6 +261,7 @@ def test_lighting_training_set_is_balanced_and_seeded() -> None:
             ),
             "light_level": rng.uniform(0, 5, n),
             "mean_v": rng.uniform(0, 255, n),
+            "clipped": rng.uniform(0, 1, n),
         }
     )
     table = lighting_training_set(lighting, 40, seed=7)

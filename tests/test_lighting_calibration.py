@@ -15,9 +15,11 @@ from mhbench.generate.job import light_factors, light_level, shard_job
 from mhbench.generate.lighting_calibration import (
     calibration_path,
     camera_levels,
+    clipped_fractions,
     measured_weights,
     needs_calibration,
     per_camera_levels,
+    schedules_differ,
     weights_json,
 )
 from mhbench.generate.shards import plan_shards
@@ -66,21 +68,39 @@ def test_nominal_levels_without_weights_are_the_frame_level_in_every_camera() ->
         assert (levels[:, c] == light_level(s, factors)).all()  # today's numbers exactly
 
 
-def test_calibration_only_when_weights_can_change_a_level() -> None:
-    def needs(name: str, **render: str) -> bool:
+def _without_clip_rule(s):
+    thresholds = s.outputs.lighting_thresholds.model_copy(update={"saturated_clipped": None})
+    outputs = s.outputs.model_copy(update={"lighting_thresholds": thresholds})
+    return s.model_copy(update={"outputs": outputs})
+
+
+def test_calibration_when_the_clip_rule_or_the_weights_can_change_a_label() -> None:
+    def needs(name: str, clip_rule: bool = True, **render: str) -> bool:
         s = load_scenario(builtin_path(name)).scenario
         if render:
             s = s.model_copy(update={"render": s.render.model_copy(update=render)})
+        if not clip_rule:
+            s = _without_clip_rule(s)
         return needs_calibration(s, light_factors(s, frame_times(s)))
 
-    assert not needs("smoke")  # constant lights
-    assert not needs("paper-lighting-fusion")  # every panel dims the same way
-    assert needs("paper-light-change")  # two panels switch off, two only dim
-    assert needs("lighting-train")  # independent random levels
+    assert needs("smoke")  # constant lights, but the clipped fraction is measured
+    assert not needs("smoke", clip_rule=False)
+    assert not needs("paper-lighting-fusion", clip_rule=False)  # every panel dims the same way
+    assert needs("paper-light-change", clip_rule=False)  # two panels switch off, two only dim
+    assert needs("lighting-train", clip_rule=False)  # independent random levels
     assert not needs("lighting-train", engine="workbench")  # ignores scene lights
-    s = load_scenario(builtin_path("lighting-train")).scenario
+    s = _without_clip_rule(load_scenario(builtin_path("lighting-train")).scenario)
     one = s.model_copy(update={"lights": s.lights[:1]})
     assert not needs_calibration(one, light_factors(one, frame_times(one)))
+    dark = one.model_copy(update={"lights": []})
+    assert not needs_calibration(dark, light_factors(dark, frame_times(dark)))
+
+
+def test_schedules_differ_only_between_unequal_rows() -> None:
+    row = np.array([0.5, 1.0, 2.0])
+    assert not schedules_differ(np.vstack([row, row]))
+    assert not schedules_differ(row[None])
+    assert schedules_differ(np.vstack([row, row[::-1]]))
 
 
 def test_identical_rows_give_the_row_as_level() -> None:
@@ -122,6 +142,41 @@ def test_weights_are_the_mean_of_max_rgb_of_each_render(tmp_path: Path) -> None:
     np.testing.assert_allclose(w, [[0.3, 0.0], [0.6, 0.3]], rtol=1e-6)
     with pytest.raises(MhbenchError, match=r"calib/c/0\.exr is missing"):
         measured_weights(tmp_path, 2, ["a", "c"])
+
+
+def test_clipped_fraction_is_the_share_of_pixels_whose_summed_max_rgb_reaches_one(
+    tmp_path: Path,
+) -> None:
+    # Camera a, light 0: max(R, G, B) 0.5, 0.25, 0.1, 0 in its four pixels; light 1 lights
+    # only the last pixel, at 0.6 in G. Camera b sees light 0 twice as strongly.
+    rgb0 = np.zeros((2, 2, 3), np.float32)
+    rgb0[0, 0] = (0.5, 0.1, 0.0)
+    rgb0[0, 1] = (0.0, 0.25, 0.0)
+    rgb0[1, 0] = (0.0, 0.0, 0.1)
+    rgb1 = np.zeros((2, 2, 3), np.float32)
+    rgb1[1, 1] = (0.0, 0.6, 0.0)
+    for cam, gain in (("a", 1.0), ("b", 2.0)):
+        _write_exr(calibration_path(tmp_path, cam, 0), gain * rgb0)
+        _write_exr(calibration_path(tmp_path, cam, 1), rgb1)
+    factors = np.array([[1.0, 2.0, 4.0, 10.0, 0.0], [1.0, 1.0, 1.0, 1.0, 2.0]])
+    got = clipped_fractions(tmp_path, ["a", "b"], factors, chunk=2)
+    # a: frame 0 nothing reaches 1; frame 1 the 0.5 pixel (2 x 0.5 = 1 counts); frame 2
+    # also 0.25 x 4; frame 3 also 0.1 x 10; frame 4 only light 1, at 1.2.
+    np.testing.assert_allclose(got[:, 0], [0.0, 0.25, 0.5, 0.75, 0.25])
+    np.testing.assert_allclose(got[:, 1], [0.25, 0.5, 0.5, 0.75, 0.25])
+    with pytest.raises(MhbenchError, match=r"calib/c/0\.exr is missing"):
+        clipped_fractions(tmp_path, ["c"], factors)
+
+
+def test_the_clipped_fraction_decides_saturated_and_the_level_insufficient() -> None:
+    t = LightingThresholds(insufficient_below=0.3, saturated_above=3.0, saturated_clipped=0.5)
+    assert lighting_condition(10.0, t, clipped=0.49) == "good"  # bright, but few pixels clip
+    assert lighting_condition(1.0, t, clipped=0.5) == "saturated"  # half the view is white
+    assert lighting_condition(0.2, t, clipped=0.9) == "insufficient"  # the level comes first
+    assert lighting_condition(10.0, t, clipped=None) == "saturated"  # not measured: the level
+    off = t.model_copy(update={"saturated_clipped": None})
+    assert lighting_condition(1.0, off, clipped=0.9) == "good"
+    assert lighting_condition(3.5, off, clipped=0.0) == "saturated"
 
 
 def test_weights_file_names_lights_and_cameras() -> None:

@@ -1,11 +1,13 @@
-"""End to end: the lighting calibration renders measure each light's weight per camera,
-and images are labelled from their own camera's level."""
+"""End to end: the lighting calibration renders measure each light's weight and the clipped
+share of the view per camera, and images are labelled from their own camera's."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
+import cv2
+import numpy as np
 import pytest
 
 from mhbench.dataset import Dataset, verify_dataset
@@ -17,7 +19,8 @@ pytest.importorskip("bpy")
 
 # Two cameras back to back in the middle of the room. `single` and `double` sit at
 # the same spot, `double` at twice the power; `boxed` is shut inside a crate; `spot`
-# lights only the west wall, and goes to 20x at frame 1.
+# lights only the west wall, and goes to 20x at frame 1: a quarter of the west view clips
+# then, so `saturated` is set to start at a fifth.
 SCENE = """\
 extends: smoke
 name: calib
@@ -46,6 +49,7 @@ humans:
     appearance: {upper: "#b22222", lower: "#1f2f5f"}
     motion: {type: path, waypoints: [{position: [0.0, -1.5]}, {position: [0.0, -1.0]}]}
 render: {samples: 2}
+outputs: {lighting_thresholds: {saturated_clipped: 0.2}}
 """
 
 
@@ -71,7 +75,14 @@ def test_weights_are_measured_and_labels_follow_each_camera(tmp_path: Path) -> N
         (total[0] + 19 * w["spot"][0]) / total[0]
     )
     assert light.loc[(1, "east"), "light_level"] == pytest.approx(1.0, abs=1e-3)
+    assert light.loc[(1, "west"), "clipped"] > 0.2
+    assert light.loc[(0, "west"), "clipped"] < 0.05
+    assert (light.loc[(slice(None), "east"), "clipped"] < 0.01).all()
+    for (frame, camera), row in light.iterrows():  # the empty scene clips where the frame does
+        v = cv2.imread(str(path / "frames" / camera / f"{frame:06d}.png")).max(axis=2)
+        assert row["clipped"] == pytest.approx(np.mean(v == 255), abs=0.05), (frame, camera)
     assert light.loc[(1, "west"), "condition"] == "saturated"
+    assert light.loc[(0, "west"), "condition"] == "good"
     assert light.loc[(1, "east"), "condition"] == "good"
     assert light.loc[(1, "west"), "mean_v"] > light.loc[(0, "west"), "mean_v"] + 10
 

@@ -97,6 +97,7 @@ def make_tables() -> dict[str, pd.DataFrame]:
             "condition": "good" if f < 2 else "insufficient",
             "light_level": 1.0 if f < 2 else 0.1,
             "mean_v": 120.5 if f < 2 else 12.0,
+            "clipped": 0.125 if f < 2 else 0.0,
         }
         for f in range(N_FRAMES)
         for cam in CAMERA_NAMES

@@ -314,6 +314,17 @@ LIGHTING = TableSchema(
             minimum=0.0,
             maximum=255.0,
         ),
+        Column(
+            "clipped",
+            "float",
+            "",
+            "fraction of this camera's view of the empty scene that clips (V = 255) under the "
+            "frame's lights, from calibration renders; nan where not measured (Workbench)",
+            minimum=0.0,
+            maximum=1.0,
+            nan_allowed=True,
+            required=False,
+        ),
     ),
     key=("frame", "camera"),
 )

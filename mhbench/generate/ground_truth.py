@@ -202,10 +202,20 @@ def visibility_row(
     return row
 
 
-def lighting_condition(level: float, thresholds: LightingThresholds) -> str:
-    """``insufficient`` / ``good`` / ``saturated`` from the relative light level."""
+def lighting_condition(
+    level: float, thresholds: LightingThresholds, clipped: float | None = None
+) -> str:
+    """``insufficient`` / ``good`` / ``saturated`` of one image.
+
+    ``level``: its relative light level; ``clipped``: the fraction of its
+    camera's view of the empty scene that clips, or None where it is not
+    measured (then, or with ``saturated_clipped`` null, the level decides
+    ``saturated`` by ``saturated_above``).
+    """
     if level < thresholds.insufficient_below:
         return "insufficient"
+    if clipped is not None and thresholds.saturated_clipped is not None:
+        return "saturated" if clipped >= thresholds.saturated_clipped else "good"
     if level > thresholds.saturated_above:
         return "saturated"
     return "good"

@@ -16,6 +16,13 @@ to ``calib/<camera>/<light index>.exr``). A scene needs no calibration when
 the level cannot depend on the weights: every light follows the same factor
 row (then the level is that row in every camera), or Workbench renders it
 (it ignores the scene's lights; the nominal `light_weights` are kept).
+
+The same renders tell where the sensor clips: the empty scene's linear
+image from camera ``c`` at frame ``t`` is ``sum_i f_i(t) E[i, c]`` (``E`` the
+renders themselves), and its pixels with ``max(R, G, B) >= 1`` come out at
+V = 255 (`clipped_fractions`). The ``saturated`` label reads that fraction
+(`LightingThresholds.saturated_clipped`), so Cycles scenes with a light are
+calibrated whenever it is set, whatever their schedules.
 """
 
 from __future__ import annotations
@@ -36,9 +43,11 @@ __all__ = [
     "WEIGHTS_FILE",
     "calibration_path",
     "camera_levels",
+    "clipped_fractions",
     "measured_weights",
     "needs_calibration",
     "per_camera_levels",
+    "schedules_differ",
     "weights_json",
 ]
 
@@ -57,15 +66,22 @@ def calibration_path(raw: Path, camera: str, light: int) -> Path:
     return raw / "calib" / camera / f"{light}.exr"
 
 
-def needs_calibration(s: Scenario, factors: np.ndarray) -> bool:
-    """Whether per-camera weights can change a level, from the (n_lights, n_frames) factors.
+def schedules_differ(factors: np.ndarray) -> bool:
+    """Whether two of the (n_lights, n_frames) factor rows differ (only then do a light's
+    weights change the level)."""
+    return len(factors) >= 2 and not bool((factors == factors[:1]).all())
 
-    False for Workbench (it ignores scene lights), for fewer than two lights,
-    and when every light has the same factor row.
+
+def needs_calibration(s: Scenario, factors: np.ndarray) -> bool:
+    """Whether the scene needs calibration renders, from the (n_lights, n_frames) factors.
+
+    False for Workbench (it ignores scene lights) and for a scene without
+    lights; otherwise true when the ``saturated`` label reads the clipped
+    fraction (``saturated_clipped`` set) or the lights' schedules differ.
     """
-    if s.render.engine == "workbench" or len(factors) < 2:
+    if s.render.engine == "workbench" or len(factors) == 0:
         return False
-    return not bool((factors == factors[:1]).all())
+    return s.outputs.lighting_thresholds.saturated_clipped is not None or schedules_differ(factors)
 
 
 def camera_levels(weights: np.ndarray, factors: np.ndarray) -> np.ndarray:
@@ -87,20 +103,48 @@ def per_camera_levels(
     return camera_levels(weights, factors)
 
 
+def _renders(raw: Path, n_lights: int, camera: str) -> np.ndarray:
+    """(n_lights, h, w, 3) linear calibration renders of one camera."""
+    stack = []
+    for i in range(n_lights):
+        path = calibration_path(raw, camera, i)
+        if not path.is_file():
+            raise MhbenchError(
+                f"internal: calibration render {path} is missing; "
+                "run the generation again without --resume"
+            )
+        stack.append(read_exr(path).rgb.astype(np.float64))
+    return np.stack(stack)
+
+
 def measured_weights(raw: Path, n_lights: int, cameras: Sequence[str]) -> np.ndarray:
     """(n_lights, n_cameras) mean linear ``max(R, G, B)`` of each calibration render."""
     w = np.zeros((n_lights, len(cameras)))
     for c, cam in enumerate(cameras):
-        for i in range(n_lights):
-            path = calibration_path(raw, cam, i)
-            if not path.is_file():
-                raise MhbenchError(
-                    f"internal: calibration render {path} is missing; "
-                    "run the generation again without --resume"
-                )
-            rgb = read_exr(path).rgb
-            w[i, c] = float(rgb.max(axis=2).mean(dtype=np.float64))
+        w[:, c] = _renders(raw, n_lights, cam).max(axis=3).mean(axis=(1, 2))
     return w
+
+
+def clipped_fractions(
+    raw: Path, cameras: Sequence[str], factors: np.ndarray, chunk: int = 64
+) -> np.ndarray:
+    """(n_frames, n_cameras) fraction of each camera's view of the empty scene that clips.
+
+    ``factors``: (n_lights, n_frames) power factors. A pixel clips when the
+    linear ``max(R, G, B)`` of ``sum_i f_i(t) E[i]`` reaches 1, the top of the
+    sensor's range (it is written as V = 255). ``chunk`` frames are summed at
+    a time, to bound memory on long scenes.
+    """
+    f = np.asarray(factors, dtype=np.float64)
+    n_lights, n_frames = f.shape
+    out = np.zeros((n_frames, len(cameras)))
+    for c, cam in enumerate(cameras):
+        renders = _renders(raw, n_lights, cam)
+        flat = renders.reshape(n_lights, -1)  # (n_lights, h * w * 3)
+        for a in range(0, n_frames, chunk):
+            linear = (f[:, a : a + chunk].T @ flat).reshape(-1, *renders.shape[1:])
+            out[a : a + chunk, c] = (linear.max(axis=3) >= 1.0).mean(axis=(1, 2))
+    return out
 
 
 def weights_json(s: Scenario, cameras: Sequence[str], weights: np.ndarray) -> bytes:

@@ -48,9 +48,11 @@ from mhbench.generate.job import (
 from mhbench.generate.lighting_calibration import (
     CALIBRATION_SCALE,
     WEIGHTS_FILE,
+    clipped_fractions,
     measured_weights,
     needs_calibration,
     per_camera_levels,
+    schedules_differ,
     weights_json,
 )
 from mhbench.generate.passes import Warp
@@ -289,9 +291,25 @@ def _finalize(run: _Run, shards: list[Shard], n_frames: int, blender_version: st
         if calibrated
         else None
     )
-    levels = per_camera_levels(s, read_back, len(cameras), weights)  # (frames, cameras)
+    # (frames, cameras); the weights only matter where the schedules differ.
+    levels = per_camera_levels(
+        s, read_back, len(cameras), weights if schedules_differ(read_back) else None
+    )
+    clipped = (
+        clipped_fractions(run.work / "raw" / shards[0].id, cameras, read_back)
+        if calibrated
+        else np.full(levels.shape, np.nan)
+    )
     thresholds = s.outputs.lighting_thresholds
-    labels = np.array([[lighting_condition(float(v), thresholds) for v in row] for row in levels])
+    labels = np.array(
+        [
+            [
+                lighting_condition(float(v), thresholds, None if np.isnan(k) else float(k))
+                for v, k in zip(level_row, clip_row, strict=True)
+            ]
+            for level_row, clip_row in zip(levels, clipped, strict=True)
+        ]
+    )
     column = {name: c for c, name in enumerate(cameras)}
     lighting = pd.DataFrame(
         [
@@ -299,6 +317,7 @@ def _finalize(run: _Run, shards: list[Shard], n_frames: int, blender_version: st
                 **m,
                 "condition": str(labels[m["frame"], column[m["camera"]]]),
                 "light_level": float(levels[m["frame"], column[m["camera"]]]),
+                "clipped": float(clipped[m["frame"], column[m["camera"]]]),
             }
             for m in mean_rows
         ]
@@ -367,8 +386,8 @@ def lighting_training_set(lighting: pd.DataFrame, per_class: int, seed: int) -> 
     """Up to ``per_class`` images of each lighting class, chosen with the scenario seed.
 
     Columns ``image`` (dataset-relative PNG path), ``camera``, ``frame``,
-    ``condition`` (the label), ``light_level``, ``mean_v``; sorted by
-    condition, frame and camera.
+    ``condition`` (the label), ``light_level``, ``mean_v``, ``clipped``;
+    sorted by condition, frame and camera.
     """
     rng = np.random.default_rng([seed, 4_100])
     picked = []
@@ -384,9 +403,8 @@ def lighting_training_set(lighting: pd.DataFrame, per_class: int, seed: int) -> 
         "image",
         [f"frames/{c}/{f:06d}.png" for c, f in zip(table.camera, table.frame, strict=True)],
     )
-    return table[["image", "camera", "frame", "condition", "light_level", "mean_v"]].reset_index(
-        drop=True
-    )
+    columns = ["image", "camera", "frame", "condition", "light_level", "mean_v", "clipped"]
+    return table[columns].reset_index(drop=True)
 
 
 def _blender_version(work: Path) -> str | None:

@@ -37,21 +37,37 @@ class Render(Model):
 
 
 class LightingThresholds(Model):
-    """Thresholds that label each image's lighting from its light level.
+    """Thresholds that label each image's lighting.
 
-    The light level of a camera at a frame is the empty scene's mean linear
-    brightness in that camera over its brightness under the nominal lighting
-    (1 = the scenario's lighting as written), from each light's weight in the
-    camera, measured by calibration renders. Where every light follows the
-    same schedule, or with Workbench, it is the power of all lights over their
-    nominal power (suns count as strength times floor area). See
-    docs/dataset-format.md.
+    ``insufficient`` reads the image's light level: the empty scene's mean
+    linear brightness in that camera over its brightness under the nominal
+    lighting (1 = the scenario's lighting as written), from each light's
+    weight in the camera, measured by calibration renders (where every light
+    follows the same schedule, or with Workbench, the power of all lights
+    over their nominal power; suns count as strength times floor area).
+    ``saturated`` reads the sensor: the fraction of the camera's view of the
+    empty scene that is clipped under the frame's lights, from the same
+    calibration renders (Cycles; Workbench ignores the lights, so there the
+    light level decides). See docs/dataset-format.md.
     """
 
     insufficient_below: float = Field(
         0.3, ge=0, description="Light level below this is 'insufficient'."
     )
-    saturated_above: float = Field(3.0, ge=0, description="Light level above this is 'saturated'.")
+    saturated_above: float = Field(
+        3.0,
+        ge=0,
+        description="Light level above this is 'saturated', where the clipped fraction is not "
+        "measured (Workbench) or saturated_clipped is null.",
+    )
+    saturated_clipped: float | None = Field(
+        0.5,
+        gt=0,
+        le=1,
+        description="An image is 'saturated' when at least this fraction of its camera's view of "
+        "the empty scene is clipped (linear max(R, G, B) >= 1, V = 255), measured by calibration "
+        "renders (Cycles); null labels by saturated_above alone.",
+    )
 
 
 class Outputs(Model):
