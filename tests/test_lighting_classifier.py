@@ -186,8 +186,8 @@ def test_shipped_model_classifies_obvious_images() -> None:
     assert prov["command"].startswith("mhbench train-lighting ")
     assert all(re.fullmatch("[0-9a-f]{64}", d["manifest_sha256"]) for d in prov["train_datasets"])
     assert prov["test_datasets"] and prov["test_score"]["images"] > 0
-    # Measured 0.945: short of the 0.95 goal (docs/lighting-classifier.md); no worse model ships.
-    assert prov["test_score"]["accuracy"] >= 0.9
+    # The bar of the reference tracker's issue (measured 0.979, docs/lighting-classifier.md).
+    assert prov["test_score"]["accuracy"] >= 0.95
     # A render-like room: reflectance x light gain, sRGB-encoded and clipped, an unlit strip.
     rng = np.random.default_rng(40)
     gains = np.geomspace(0.01, 20.0, 12)
@@ -197,21 +197,16 @@ def test_shipped_model_classifies_obvious_images() -> None:
     srgb = np.where(x <= 0.0031308, 12.92 * x, 1.055 * x ** (1 / 2.4) - 0.055)
     images = np.clip(255 * srgb + rng.normal(0, 2, srgb.shape), 0, 255).round().astype(np.uint8)
     # The darkest image (gain 0.01, mean V about 9) is darker than every training image
-    # (mean V >= 24.8, level >= 0.034): what a linear SVM says there is arbitrary, see
-    # test_a_black_image_is_insufficient. The others lie within the training range.
-    predicted = model.predict(images[1:]).tolist()
+    # (mean V >= 24.8, level >= 0.034); the shipped model still calls it insufficient.
+    predicted = model.predict(images).tolist()
     assert predicted[0] == "insufficient" and predicted[-1] == "saturated"
     assert model.predict(images[gains.searchsorted(0.6)]).tolist() == ["good"]
     ranks = [CLASSES.index(c) for c in predicted]
     assert ranks == sorted(ranks), f"more light must never mean a darker class: {predicted}"
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known limit (docs/lighting-classifier.md): the shipped SVM, like the one before it, "
-    "calls an all-black image saturated; no training image is that dark",
-)
 def test_a_black_image_is_insufficient() -> None:
+    # Darker than every training image (the models before this one called it saturated).
     black = np.zeros((1, 120, 160, 3), dtype=np.uint8)
     assert LightingClassifier.default().predict(black).tolist() == ["insufficient"]
 
