@@ -12,10 +12,10 @@ one (1 = the lighting as written):
 ``w[i, c]`` is measured: the mean over pixels of ``max(R, G, B)`` (the
 linear counterpart of HSV's V) of a render of the empty scene from camera
 ``c`` with only light ``i`` on (`mhbench.blender_scenes.worker` writes them
-to ``calib/<camera>/<light index>.exr``). A scene needs no calibration when
-the level cannot depend on the weights: every light follows the same factor
-row (then the level is that row in every camera), or Workbench renders it
-(it ignores the scene's lights; the nominal `light_weights` are kept).
+to ``calib/<camera>/<light index>.exr``). The level does not depend on the
+weights when every light follows the same factor row (then it is that row
+in every camera), and Workbench ignores the scene's lights (there the
+nominal `light_weights` are kept and nothing is calibrated).
 
 The same renders tell where the sensor clips: the empty scene's linear
 image from camera ``c`` at frame ``t`` is ``sum_i f_i(t) E[i, c]`` (``E`` the
