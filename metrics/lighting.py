@@ -40,6 +40,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
+from mhbench.dataset.tables import frame_condition
 from mhbench.metrics.axis_errors import AxisErrors, axis_errors
 from mhbench.metrics.clear import ClearResult, clear
 from mhbench.metrics.headline import headline
@@ -65,16 +66,12 @@ BAD = "bad"
 
 
 def frame_conditions(lighting: pd.DataFrame, n_frames: int) -> np.ndarray:
-    """(n_frames,) str: the condition of each frame (``""`` where no camera has a label)."""
+    """(n_frames,) str: the condition of each frame (``""`` where no camera has a label),
+    by `mhbench.dataset.tables.frame_condition`, the rule the generator's events use."""
     out = np.full(n_frames, "", dtype=object)
-    counts = lighting.groupby(["frame", "condition"]).size().reset_index(name="n")
-    # most cameras first, then not-good before good, then alphabetical: the first row wins
-    counts["is_good"] = counts["condition"] == GOOD
-    counts = counts.sort_values(["frame", "n", "is_good", "condition"], ascending=[1, 0, 1, 1])
-    best = counts.drop_duplicates("frame")
-    frames = best["frame"].to_numpy()
-    inside = (frames >= 0) & (frames < n_frames)
-    out[frames[inside]] = best["condition"].to_numpy()[inside]
+    for frame, group in lighting.groupby("frame", sort=True):
+        if 0 <= frame < n_frames:
+            out[frame] = frame_condition(group["condition"])
     return out
 
 

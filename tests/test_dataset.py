@@ -633,3 +633,14 @@ def test_a_table_without_rows_or_columns_is_written_with_its_header(tmp_path: Pa
     with pytest.raises(UserInputError, match="missing column"):  # columns but not these: refused
         w.write_table("trajectories", pd.DataFrame({"frame": []}))
     w.abort()
+
+
+def test_frame_condition_is_the_majority_with_ties_to_a_bad_light() -> None:
+    from mhbench.dataset.tables import frame_condition
+
+    assert frame_condition(["good", "good", "saturated"]) == "good"
+    assert frame_condition(["good", "saturated"]) == "saturated"  # tie: not good
+    assert frame_condition(["insufficient", "saturated", "good", "good"]) == "good"
+    assert frame_condition(["saturated", "insufficient"]) == "insufficient"  # then alphabetical
+    with pytest.raises(ValueError, match="no labels"):
+        frame_condition([])

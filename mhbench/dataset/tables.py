@@ -8,7 +8,8 @@ these definitions: name, file, columns (type, unit, range), key columns
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections import Counter
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from typing import Literal
 
@@ -30,6 +31,7 @@ __all__ = [
     "ColumnKind",
     "RowRule",
     "TableSchema",
+    "frame_condition",
 ]
 
 ColumnKind = Literal["int", "float", "str"]
@@ -42,6 +44,18 @@ NO_CAMERA = ""
 CONDITIONS = ("insufficient", "good", "saturated")
 #: Allowed values of ``events.kind``.
 EVENT_KINDS = ("occlusion", "light_change", "entry", "exit")
+
+
+def frame_condition(labels: Iterable[str]) -> str:
+    """The lighting condition of a frame from its cameras' labels (``lighting.condition``):
+    the label most cameras have; a tie goes to a label other than ``good``, then to the
+    first in alphabetical order. The rule of ``events.csv``'s light changes and of
+    `mhbench.metrics.lighting`. Raises ValueError for no labels."""
+    counts = Counter(labels)
+    if not counts:
+        raise ValueError("frame_condition: no labels")
+    return min(counts, key=lambda v: (-counts[v], v == "good", v))
+
 
 _DTYPES: dict[str, str] = {"int": "int64", "float": "float64", "str": "str"}
 

@@ -17,6 +17,7 @@ import pandas as pd
 
 from mhbench.camera import Camera
 from mhbench.dataset import NO_CAMERA, NO_TARGET
+from mhbench.dataset.tables import frame_condition
 from mhbench.generate.raster import convex_hull, fill_convex
 from mhbench.scenario import Scenario
 from mhbench.scenario.render import LightingThresholds
@@ -222,15 +223,9 @@ def lighting_condition(
 
 
 def frame_conditions(labels: np.ndarray) -> list[str]:
-    """The condition of each frame from (n_frames, n_cameras) per-image conditions: the
-    label most cameras have; a tie goes to the label other than ``good``, then to the
-    first in alphabetical order (the rule of `mhbench.metrics.lighting.frame_conditions`)."""
-    out = []
-    for row in np.asarray(labels, dtype=str):
-        values, counts = np.unique(row, return_counts=True)  # alphabetical
-        rank = [(-n, v == "good", v) for v, n in zip(values.tolist(), counts.tolist(), strict=True)]
-        out.append(min(rank)[2])
-    return out
+    """The condition of each frame from (n_frames, n_cameras) per-image conditions
+    (`mhbench.dataset.tables.frame_condition`)."""
+    return [frame_condition(row) for row in np.asarray(labels, dtype=str).tolist()]
 
 
 def _runs(flags: np.ndarray) -> Iterable[tuple[int, int]]:
