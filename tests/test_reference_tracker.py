@@ -239,6 +239,7 @@ def _tracker_with_filters(positions, **params) -> ReferenceTracker:
     tracker.reset(scene)
     for i, (x, y) in enumerate(positions):
         tracker.bank_.add(i, (x, y, HEIGHT / 2), np.random.default_rng(i))
+    tracker.blind_ = np.zeros(len(positions), dtype=np.int64)
     return tracker
 
 
@@ -296,3 +297,28 @@ def test_newcomers_come_from_outside_the_tracked_targets():
     found = tracker._newcomers(ghost, masks, usable, second)
     assert len(found) == 1
     assert np.hypot(*(found[0] - (truth[0][0] + 1.5, truth[0][1] - 1.0))) < 0.2
+
+
+def test_a_filter_that_drifted_while_the_scan_was_off_restarts_on_its_detection():
+    from mhbench.trackers.common.detection import FloorDetections
+
+    tracker = _tracker_with_filters([(0.0, 0.0), (-1.5, 1.5)], reacquire_mps=1.0)
+    det = FloorDetections(np.array([[1.2, 0.0]]), np.array([0.9]), np.array([0]))
+    # the scan ran and missed nobody near: 1.2 m is beyond gate_m, and no gate widens
+    assert len(tracker._associate(tracker.bank_.estimate(), det)) == 0
+    assert tracker.blind_.tolist() == [0, 0]
+    for _ in range(12):  # 0.8 s with the scan suspended: the gates grow to 0.6 + 0.8 m
+        assert len(tracker._associate(tracker.bank_.estimate(), None)) == 0
+    assert tracker.blind_.tolist() == [12, 12]
+    matches = tracker._associate(tracker.bank_.estimate(), det)
+    assert matches.tolist() == [[0, 0]]
+    assert tracker.blind_.tolist() == [0, 12]
+    estimate = tracker.bank_.estimate()
+    assert np.hypot(estimate[0, 0] - 1.2, estimate[0, 1]) < 0.1  # restarted there
+    assert np.hypot(estimate[1, 0] + 1.5, estimate[1, 1] - 1.5) < 0.2  # left alone
+    fixed = _tracker_with_filters([(0.0, 0.0)], reacquire_mps=0.0)
+    for _ in range(12):
+        fixed._associate(fixed.bank_.estimate(), None)
+    assert len(fixed._associate(fixed.bank_.estimate(), det)) == 0  # the paper's fixed gate
+    with pytest.raises(UserInputError, match="reacquire_mps"):
+        ReferenceTracker(reacquire_mps=-1).reset(walking_scene(1)[0])

@@ -396,6 +396,11 @@ def test_association_crossing_missing_and_gated() -> None:
     assert far.matches.shape == (0, 2) and far.unmatched_detections.tolist() == [0]
     empty = associate(np.zeros((0, 2)), dets, gate_m=0.5)
     assert empty.unmatched_detections.tolist() == [0, 1]
+    # one gate per track: only the second reaches its detection 0.9 m away
+    two = associate(
+        np.array([[0.0, 0.0], [3.0, 0.0]]), np.array([[0.9, 0.0], [3.9, 0.0]]), [0.5, 1.0]
+    )
+    assert two.matches.tolist() == [[1, 1]]
 
 
 def test_association_pairs_as_many_as_the_gate_allows() -> None:

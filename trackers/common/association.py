@@ -19,11 +19,14 @@ class Assignment:
     unmatched_detections: NDArray[np.int64]
 
 
-def associate(tracks_xy: ArrayLike, detections_xy: ArrayLike, gate_m: float) -> Assignment:
+def associate(
+    tracks_xy: ArrayLike, detections_xy: ArrayLike, gate_m: float | ArrayLike
+) -> Assignment:
     """Match predicted track positions (n, 2) to detections (m, 2), metres.
 
     The assignment that pairs as many tracks as possible within ``gate_m``
-    (Euclidean floor distance), and among those the smallest total distance
+    (Euclidean floor distance; one number, or (n,) one per track), and among
+    those the smallest total distance
     (``scipy.optimize.linear_sum_assignment``; pairs beyond the gate cost so
     much that no such pair is ever preferred, and are dropped).
     """
@@ -35,7 +38,7 @@ def associate(tracks_xy: ArrayLike, detections_xy: ArrayLike, gate_m: float) -> 
         empty = np.zeros((0, 2), dtype=np.int64)
         return Assignment(empty, np.arange(len(t)), np.arange(len(d)))
     dist = np.hypot(t[:, None, 0] - d[None, :, 0], t[:, None, 1] - d[None, :, 1])
-    outside = dist > gate_m
+    outside = dist > np.broadcast_to(np.asarray(gate_m, dtype=np.float64), (len(t),))[:, None]
     big = 1.0 + 2.0 * float(np.where(outside, 0.0, dist).sum())  # more than any in-gate total
     rows, cols = linear_sum_assignment(np.where(outside, big, dist))
     ok = ~outside[rows, cols]

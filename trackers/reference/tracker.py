@@ -105,7 +105,16 @@ class ReferenceTracker(Tracker):
       ``occupancy-kalman``, which shares it); ``gate_m``: a detection within
       this distance supports a target; ``n_init``: frames in a row a
       candidate needs to become a target; ``max_misses``: frames without
-      support after which a target is dropped.
+      support after which a target is dropped. ``reacquire_mps``: a filter
+      that went n frames with detection suspended (§4.3) since its last
+      matched detection is matched within ``gate_m + reacquire_mps * n / fps``,
+      and one matched farther than ``gate_m`` restarts around its detection
+      under the same id; 0 keeps the gate fixed. Not in the paper: after a
+      light change every camera rebuilds its background at once, the scan
+      is off for up to a second or two and filters on colour and flow alone
+      drift from their person. Frames in which the scan runs but misses the
+      filter do not widen the gate (two people merged into one detection
+      would pull the other filter onto it).
     - ``detection_sigma_m``: a filter's matched detection (matched to its
       prediction within ``gate_m``) weighs its particles by a floor Gaussian
       of this std, next to the colour and flow cues; 0 is the paper's filter
@@ -172,6 +181,7 @@ class ReferenceTracker(Tracker):
         explain_scale: float = 1.6,
         min_free: float = 0.4,
         gate_m: float = 0.6,
+        reacquire_mps: float = 1.0,
         detection_sigma_m: float = 0.2,
         duplicate_m: float = 0.3,
         birth_scan: bool = True,
@@ -233,6 +243,7 @@ class ReferenceTracker(Tracker):
         self.explain_scale = explain_scale
         self.min_free = min_free
         self.gate_m = gate_m
+        self.reacquire_mps = reacquire_mps
         self.detection_sigma_m = detection_sigma_m
         self.duplicate_m = duplicate_m
         self.birth_scan = birth_scan
@@ -297,6 +308,12 @@ class ReferenceTracker(Tracker):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):
                 raise UserInputError(f"{where}: {name} must be a positive number, got {value!r}")
+        for name in ("detection_sigma_m", "reacquire_mps"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and np.isfinite(value) and value >= 0):
+                raise UserInputError(
+                    f"{where}: {name} must be a number >= 0 (0: off), got {value!r}"
+                )
         sigma = self.detection_sigma_m
         if not (isinstance(sigma, int | float) and np.isfinite(sigma) and sigma >= 0):
             raise UserInputError(
@@ -433,6 +450,8 @@ class ReferenceTracker(Tracker):
         self.reference_ = np.zeros((0, n_cams, length))
         self.valid_ = np.zeros((0, n_cams), dtype=bool)
         self.misses_ = np.zeros(0, dtype=np.int64)
+        # frames with the scan suspended (§4.3) since the filter's last matched detection
+        self.blind_ = np.zeros(0, dtype=np.int64)
         self.score_ = np.zeros(0)
         self.candidates_ = np.zeros((0, 2))
         self.candidate_hits_ = np.zeros(0, dtype=np.int64)
@@ -713,24 +732,47 @@ class ReferenceTracker(Tracker):
         detection it is matched to, keeping its id."""
         if not self.lost_redetect or not self.lost_.any():
             return
-        z = self.box_height_m / 2.0
         for k, d in matches:
-            if not self.lost_[k]:
-                continue
-            n = self.bank_.states.shape[1]
-            centre = np.array([xy[d, 0], xy[d, 1], z, 0.0, 0.0, 0.0])
-            std = np.array([0.1, 0.1, 0.0, 0.3, 0.3, 0.0])
-            self.bank_.states[k] = centre + self.rng_.standard_normal((n, 6)) * std
-            self.bank_.weights[k] = 1.0 / n
+            if self.lost_[k]:
+                self._restart(k, xy[d])
+
+    def _associate(self, predicted: np.ndarray, det: Any) -> np.ndarray:
+        """Matches (k, 2) of filter index to detection index, from the predictions (T, 6)
+        and this frame's detections (None while the scan is suspended).
+
+        A filter's gate is ``gate_m`` widened by ``reacquire_mps`` times the time
+        the scan was suspended since its last match (``blind_``); one matched
+        beyond ``gate_m`` drifted while the scan was off and restarts on its
+        detection.
+        """
+        from mhbench.trackers.common import associate
+
+        if det is None:
+            self.blind_ += 1
+            return np.zeros((0, 2), dtype=np.int64)
+        gate = self.gate_m + self.reacquire_mps * self.dt_ * self.blind_
+        matches = associate(predicted[:, :2], det.xy, gate).matches
+        self.blind_[matches[:, 0]] = 0
+        for k, d in matches:
+            if np.hypot(*(predicted[k, :2] - det.xy[d])) > self.gate_m:
+                self._restart(int(k), det.xy[d])
+        return matches
+
+    def _restart(self, k: int, xy: np.ndarray) -> None:
+        """Filter ``k``'s particles anew around floor point ``xy`` (2,), at rest, equal weights."""
+        n = self.bank_.states.shape[1]
+        centre = np.array([xy[0], xy[1], self.box_height_m / 2.0, 0.0, 0.0, 0.0])
+        std = np.array([0.1, 0.1, 0.0, 0.3, 0.3, 0.0])
+        self.bank_.states[k] = centre + self.rng_.standard_normal((n, 6)) * std
+        self.bank_.weights[k] = 1.0 / n
 
     def _track(self, cues: list[Any], det: Any) -> tuple[np.ndarray, np.ndarray]:
         """Predict, weigh, estimate, resample every filter; update the references.
 
         ``det``: this frame's `FloorDetections` (None while detection is suspended),
-        matched to the predictions within ``gate_m``. Returns the estimates (T, 6)
+        matched to the predictions (`_associate`). Returns the estimates (T, 6)
         and the matches (k, 2) of filter index to detection index.
         """
-        from mhbench.trackers.common import associate
 
         from .appearance import update_references
         from .likelihood import evaluate
@@ -742,9 +784,8 @@ class ReferenceTracker(Tracker):
         t = time.perf_counter()
         bank.predict(self.dt_, self.rng_)
         predicted = bank.estimate()
-        matches = (
-            no_matches if det is None else associate(predicted[:, :2], det.xy, self.gate_m).matches
-        )
+        matches = self._associate(predicted, det)
+        predicted = bank.estimate()  # a filter may have restarted on its detection
         occ = self._occlusion(predicted[:, :3])
         t = self._tick("occlusion", t)
         w_colour, w_flow = self._fusion_weights(predicted, occ)
@@ -878,6 +919,7 @@ class ReferenceTracker(Tracker):
             )
             self.valid_ = np.concatenate([self.valid_, np.zeros((1, n_cams), dtype=bool)])
             self.misses_ = np.concatenate([self.misses_, np.zeros(1, dtype=np.int64)])
+            self.blind_ = np.concatenate([self.blind_, np.zeros(1, dtype=np.int64)])
             self.score_ = np.concatenate([self.score_, np.zeros(1)])
             self.lost_ = np.concatenate([self.lost_, np.zeros(1, dtype=bool)])
         if born.any():  # first references, from the views the newcomers are seen in unoccluded
@@ -902,6 +944,7 @@ class ReferenceTracker(Tracker):
         self.reference_ = np.delete(self.reference_, k, axis=0)
         self.valid_ = np.delete(self.valid_, k, axis=0)
         self.misses_ = np.delete(self.misses_, k)
+        self.blind_ = np.delete(self.blind_, k)
         self.score_ = np.delete(self.score_, k)
         self.lost_ = np.delete(self.lost_, k)
 
