@@ -322,3 +322,15 @@ def test_a_filter_that_drifted_while_the_scan_was_off_restarts_on_its_detection(
     assert len(fixed._associate(fixed.bank_.estimate(), det)) == 0  # the paper's fixed gate
     with pytest.raises(UserInputError, match="reacquire_mps"):
         ReferenceTracker(reacquire_mps=-1).reset(walking_scene(1)[0])
+
+
+def test_a_rebuild_drops_the_references_of_its_camera_only():
+    scene, frames, _ = walking_scene(1)
+    for retake in (True, False):
+        tracker = _tracker_with_filters([(0.0, 0.0), (1.0, 1.0)], retake_appearance=retake)
+        tracker.valid_ = np.ones((2, len(scene.cameras)), dtype=bool)
+        tracker.reference_ = np.ones((2, len(scene.cameras), tracker.hist_.length))
+        image = frames[0].images["cam1"]
+        tracker._start_rebuild(1, image, np.zeros(image.shape[:2], dtype=bool))
+        expected = [[True, not retake, True]] * 2
+        assert tracker.valid_.tolist() == expected

@@ -147,7 +147,11 @@ class ReferenceTracker(Tracker):
       or a model file; ``flow_min_speed`` (m/s), ``flow_min_distance`` (m),
       ``flow_min_angle_deg``: the flow usability rule.
     - ``background_update``: rebuild a camera's background on a light change
-      (§4.3); ``background_plates``: ``"initial"`` (only the plate of the
+      (§4.3); ``retake_appearance``: a camera's rebuild also drops every
+      target's reference histogram in that camera, retaken from the next
+      unoccluded view (the old one describes the target under the old light;
+      not in the paper, which keeps updating it at ``appearance_rate``);
+      ``background_plates``: ``"initial"`` (only the plate of the
       first frame's light, the paper's setting) or ``"all"`` (the nearest
       plate each frame); ``light_every``: frames between classifications;
       ``light_confirm``: frames a new class must last; ``rebuild_margin_m``:
@@ -205,6 +209,7 @@ class ReferenceTracker(Tracker):
         rule_fusion: bool = True,
         fusion_rules: Mapping[str, Sequence[float]] | None = None,
         lost_redetect: bool = True,
+        retake_appearance: bool = True,
         lighting_model: str | None = "default",
         flow_min_speed: float = 0.2,
         flow_min_distance: float = 0.8,
@@ -267,6 +272,7 @@ class ReferenceTracker(Tracker):
         self.rule_fusion = rule_fusion
         self.fusion_rules = fusion_rules
         self.lost_redetect = lost_redetect
+        self.retake_appearance = retake_appearance
         self.lighting_model = lighting_model
         self.flow_min_speed = flow_min_speed
         self.flow_min_distance = flow_min_distance
@@ -659,6 +665,8 @@ class ReferenceTracker(Tracker):
         self.relit_[c] = self._relit(c, image, occupied)
         self.rebuilders_[c].start(image, occupied | self._unexplained(c, image))
         self.rebuild_frames_[c] = 0
+        if self.retake_appearance:  # the references in this camera are of the old light
+            self.valid_[:, c] = False
 
     def _relit(self, c: int, image: np.ndarray, occupied: np.ndarray) -> np.ndarray | None:
         """The first known empty background of camera ``c`` (the initial plate, else the
