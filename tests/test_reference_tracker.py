@@ -305,13 +305,13 @@ def test_a_filter_that_drifted_while_the_scan_was_off_restarts_on_its_detection(
     tracker = _tracker_with_filters([(0.0, 0.0), (-1.5, 1.5)], reacquire_mps=1.0)
     det = FloorDetections(np.array([[1.2, 0.0]]), np.array([0.9]), np.array([0]))
     # the scan ran and missed nobody near: 1.2 m is beyond gate_m, and no gate widens
-    assert len(tracker._associate(tracker.bank_.estimate(), det)) == 0
+    assert len(tracker._associate(tracker.bank_.estimate(), det)[0]) == 0
     assert tracker.blind_.tolist() == [0, 0]
     for _ in range(12):  # 0.8 s with the scan suspended: the gates grow to 0.6 + 0.8 m
-        assert len(tracker._associate(tracker.bank_.estimate(), None)) == 0
+        assert len(tracker._associate(tracker.bank_.estimate(), None)[0]) == 0
     assert tracker.blind_.tolist() == [12, 12]
-    matches = tracker._associate(tracker.bank_.estimate(), det)
-    assert matches.tolist() == [[0, 0]]
+    matches, restarted = tracker._associate(tracker.bank_.estimate(), det)
+    assert matches.tolist() == [[0, 0]] and restarted
     assert tracker.blind_.tolist() == [0, 12]
     estimate = tracker.bank_.estimate()
     assert np.hypot(estimate[0, 0] - 1.2, estimate[0, 1]) < 0.1  # restarted there
@@ -319,7 +319,7 @@ def test_a_filter_that_drifted_while_the_scan_was_off_restarts_on_its_detection(
     fixed = _tracker_with_filters([(0.0, 0.0)], reacquire_mps=0.0)
     for _ in range(12):
         fixed._associate(fixed.bank_.estimate(), None)
-    assert len(fixed._associate(fixed.bank_.estimate(), det)) == 0  # the paper's fixed gate
+    assert len(fixed._associate(fixed.bank_.estimate(), det)[0]) == 0  # the paper's fixed gate
     with pytest.raises(UserInputError, match="reacquire_mps"):
         ReferenceTracker(reacquire_mps=-1).reset(walking_scene(1)[0])
 

@@ -744,9 +744,10 @@ class ReferenceTracker(Tracker):
             if self.lost_[k]:
                 self._restart(k, xy[d])
 
-    def _associate(self, predicted: np.ndarray, det: Any) -> np.ndarray:
+    def _associate(self, predicted: np.ndarray, det: Any) -> tuple[np.ndarray, bool]:
         """Matches (k, 2) of filter index to detection index, from the predictions (T, 6)
-        and this frame's detections (None while the scan is suspended).
+        and this frame's detections (None while the scan is suspended), and whether a
+        filter restarted.
 
         A filter's gate is ``gate_m`` widened by ``reacquire_mps`` times the time
         the scan was suspended since its last match (``blind_``); one matched
@@ -757,14 +758,14 @@ class ReferenceTracker(Tracker):
 
         if det is None:
             self.blind_ += 1
-            return np.zeros((0, 2), dtype=np.int64)
+            return np.zeros((0, 2), dtype=np.int64), False
         gate = self.gate_m + self.reacquire_mps * self.dt_ * self.blind_
         matches = associate(predicted[:, :2], det.xy, gate).matches
         self.blind_[matches[:, 0]] = 0
-        for k, d in matches:
-            if np.hypot(*(predicted[k, :2] - det.xy[d])) > self.gate_m:
-                self._restart(int(k), det.xy[d])
-        return matches
+        far = np.hypot(*(predicted[matches[:, 0], :2] - det.xy[matches[:, 1]]).T) > self.gate_m
+        for k, d in matches[far]:
+            self._restart(int(k), det.xy[d])
+        return matches, bool(far.any())
 
     def _restart(self, k: int, xy: np.ndarray) -> None:
         """Filter ``k``'s particles anew around floor point ``xy`` (2,), at rest, equal weights."""
@@ -792,8 +793,9 @@ class ReferenceTracker(Tracker):
         t = time.perf_counter()
         bank.predict(self.dt_, self.rng_)
         predicted = bank.estimate()
-        matches = self._associate(predicted, det)
-        predicted = bank.estimate()  # a filter may have restarted on its detection
+        matches, restarted = self._associate(predicted, det)
+        if restarted:
+            predicted = bank.estimate()
         occ = self._occlusion(predicted[:, :3])
         t = self._tick("occlusion", t)
         w_colour, w_flow = self._fusion_weights(predicted, occ)
