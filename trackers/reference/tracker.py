@@ -320,11 +320,6 @@ class ReferenceTracker(Tracker):
                 raise UserInputError(
                     f"{where}: {name} must be a number >= 0 (0: off), got {value!r}"
                 )
-        sigma = self.detection_sigma_m
-        if not (isinstance(sigma, int | float) and np.isfinite(sigma) and sigma >= 0):
-            raise UserInputError(
-                f"{where}: detection_sigma_m must be a number >= 0 (0: off), got {sigma!r}"
-            )
         if not 0.0 <= self.min_visible <= 1.0:
             raise UserInputError(
                 f"{where}: min_visible must be in [0, 1], got {self.min_visible!r}"
