@@ -122,6 +122,23 @@ def test_same_seed_same_tracks():
     assert a == b
 
 
+def test_nobody_is_born_in_a_keep_out_zone_but_a_target_may_walk_in():
+    scene, frames, truth = walking_scene(24)  # x from -1.0 at 1 m/s
+    zone = [[-3.0, -3.0], [-0.3, -3.0], [-0.3, 3.0], [-3.0, 3.0]]  # x < -0.3
+    tracker = ReferenceTracker(seed=1, particles=300, histogram_scale=0.5, keep_out=[zone])
+    out = run(tracker, scene, frames)
+    first = next(i for i, t in enumerate(out) if t)
+    outside = int(np.argmax(truth[:, 0] > -0.4))  # out by more than the scan's 0.1 m error
+    assert first >= outside + tracker.n_init - 1  # seen n_init frames outside the zone
+    assert all(t.x > -0.3 for t in out[first])
+    # a target born outside keeps its track into the zone
+    back = [MultiViewFrame(i, i / FPS, f.images) for i, f in enumerate(frames[::-1])]
+    out = run(ReferenceTracker(seed=1, particles=300, histogram_scale=0.5, keep_out=[zone]),
+              scene, back)
+    assert out[2] and all(len(t) == 1 for t in out[2:])
+    assert out[-1][0].x < -0.5
+
+
 def test_bad_parameters_are_reported():
     scene, _, _ = walking_scene(1)
     with pytest.raises(UserInputError, match="occlusion must be one of"):
@@ -139,6 +156,10 @@ def test_bad_parameters_are_reported():
         ReferenceTracker(background_plates="every").reset(scene)
     with pytest.raises(UserInputError, match="flow method"):
         ReferenceTracker(flow="lucas").reset(scene)
+    with pytest.raises(UserInputError, match=r"keep_out\[0\]: expected a polygon"):
+        ReferenceTracker(keep_out=[[[0, 0], [1, 0]]]).reset(scene)
+    with pytest.raises(UserInputError, match="keep_out must be a list"):
+        ReferenceTracker(keep_out="robot").reset(scene)
 
 
 def brightness_model(path) -> str:

@@ -7,6 +7,7 @@ lab and frames in which people are flat-coloured boxes painted far to near.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 
 import cv2
@@ -309,6 +310,50 @@ def test_detection_finds_each_person_once_without_ghosts() -> None:
         detect_on_floor(masks, proj, grid, 0.0)
 
 
+def _slice_masks(cams, xy, low_m: float, high_m: float, width_m: float = 0.4) -> list:
+    """Per camera a mask that is foreground where a box ``low_m``..``high_m`` above ``xy`` projects."""
+    masks = []
+    for cam in cams:
+        mask = np.zeros((cam.height, cam.width), np.uint8)
+        uv = cam.project(BoxModel(width_m, width_m, high_m - low_m, lift_m=low_m).vertices([xy])[0])
+        cv2.fillConvexPoly(mask, cv2.convexHull(np.round(uv).astype(np.int32)), 1)
+        masks.append(mask)
+    return masks
+
+
+def test_the_legs_slice_keeps_out_what_hangs_in_the_air_not_who_stands_behind_a_desk() -> None:
+    cams = lab_cameras()
+    grid = FloorGrid.over(SQUARE, 0.1, margin_m=0.5)
+    proj = project_grid(grid, BoxModel(0.3, 0.3, 1.75), cams)
+    legs = project_grid(grid, BoxModel(0.3, 0.3, 0.45, lift_m=0.45), cams)
+    xy = (0.45, -0.35)  # floor x, y (m), a cell centre
+    cell = int(np.argmin(np.hypot(*(grid.centres - xy).T)))
+    kw = {"threshold": 0.25, "min_cameras": 2, "legs": legs, "legs_threshold": 0.2}
+
+    def found(masks, **extra) -> bool:
+        det = detect_on_floor(masks, proj, grid, **{**kw, **extra})
+        return bool(len(det)) and np.hypot(*(det.xy - xy).T).min() < 0.15
+
+    standing = _slice_masks(cams, xy, 0.0, 1.75)
+    hanging = _slice_masks(cams, xy, 1.1, 1.75)  # the upper part of the box, nothing below
+    behind_desk = _slice_masks(cams, xy, 0.75, 1.75)  # a desk hides the lowest 0.75 m
+    assert occupancy(hanging, proj).cameras_over(0.25)[cell] == 4  # fills the box enough
+    assert found(standing) and found(behind_desk)
+    assert not found(hanging)
+    assert found(hanging, legs=None)  # without the slice it passes
+    # a slice out of view (or mostly explained) does not object
+    hidden = dataclasses.replace(legs, visible=np.zeros_like(legs.visible))
+    assert found(hanging, legs=hidden)
+
+
+def test_a_lifted_box_starts_above_the_floor() -> None:
+    box = BoxModel(0.4, 0.4, 0.5, lift_m=0.45)
+    v = box.vertices([(1.0, 2.0)])[0]
+    assert sorted(set(v[:, 2].tolist())) == [0.45, 0.95] and box.centre_z == pytest.approx(0.7)
+    with pytest.raises(UserInputError, match="lift_m"):
+        BoxModel(lift_m=-0.1)
+
+
 def test_excluded_cameras_do_not_vote() -> None:
     people = [(0.2, 0.5)]
     masks, cams = _scene_masks(people)
@@ -361,6 +406,11 @@ def test_occupancy_counts_follow_explained_rectangles_like_a_fresh_count() -> No
             np.testing.assert_array_equal(got.visible, want.visible)
             np.testing.assert_array_equal(got.fraction, want.fraction)
             assert all(np.array_equal(a, b) for a, b in zip(counts.explained, done, strict=True))
+            for k in range(len(cams)):  # the same counts for any rectangles, one by one
+                fg, free, area = counts.counts_in(k, proj.rects[:, k])
+                np.testing.assert_array_equal(fg, counts.fg_px[:, k])
+                np.testing.assert_array_equal(free, counts.free_px[:, k])
+                np.testing.assert_array_equal(area, proj.area_px[:, k])
 
 
 # ---- Kalman filter and association

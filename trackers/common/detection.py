@@ -60,6 +60,8 @@ def detect_on_floor(
     max_targets: int = 100,
     min_free: float = 0.5,
     excluded: Sequence[np.ndarray] | None = None,
+    legs: GridProjection | None = None,
+    legs_threshold: float = 0.0,
 ) -> FloorDetections:
     """Detect targets in one frame's foreground ``masks`` (one (H, W) array per camera).
 
@@ -72,8 +74,15 @@ def detect_on_floor(
     unexplained for a camera to see the cell; ``excluded``: optional masks
     (one per camera, non-zero = explained from the start), e.g. regions
     taken by targets already tracked, or a whole image that cannot be
-    trusted. At most ``max_targets`` detections. Deterministic: ties go to
-    the lower cell index.
+    trusted. ``legs``: the grid projected with a slice of the box (a lifted
+    `BoxModel`, e.g. 0.45-0.9 m, a person's thighs); with it a camera counts
+    for a cell only while the slice's occupancy is also >= ``legs_threshold``
+    there, or the slice is not seen (out of view, or mostly explained). A
+    person fills the whole height of the box in every camera (a desk may hide
+    the feet, not the thighs); foreground that hangs in the air, such as a
+    moving robot arm, fills a box where its lines of sight cross only in
+    its upper part. At most ``max_targets`` detections. Deterministic: ties
+    go to the lower cell index.
     """
     if not 0.0 < threshold <= 1.0:
         raise UserInputError(f"detection: threshold must be in (0, 1], got {threshold!r}")
@@ -83,14 +92,35 @@ def detect_on_floor(
     alive = np.ones(len(grid), dtype=bool)
     near = 1.5 * grid.cell_m + 1e-9
     xy, score, cell = [], [], []
+
+    def legs_pass(cells: NDArray[np.int64]) -> NDArray[np.bool_]:
+        """(k,) bool: ``min_cameras`` cameras see the cells' boxes and their legs slices."""
+        assert legs is not None
+        n = np.zeros(len(cells), dtype=np.int64)
+        for k in range(occ.fraction.shape[1]):
+            box = occ.visible[cells, k] & (occ.fraction[cells, k] >= threshold)
+            fg, free, area = counts.counts_in(k, legs.rects[cells, k])
+            seen = legs.visible[cells, k] & (free >= min_free * area if counts.excluding else True)
+            share = np.divide(fg, free, out=np.zeros(len(cells)), where=free > 0)
+            n += box & (~seen | (share >= legs_threshold))
+        return n >= min_cameras
+
     occ = counts.map(min_free)
+    over, mean = occ.cameras_over(threshold), occ.mean_visible()
+    failed = np.zeros(len(grid), dtype=bool)  # legs tested and failed since the last explain
     while len(xy) < max_targets:
-        ok = alive & (occ.cameras_over(threshold) >= min_cameras)
+        ok = alive & ~failed & (over >= min_cameras)
         if not ok.any():
             break
-        s = np.where(ok, occ.mean_visible(), -1.0)
+        s = np.where(ok, mean, -1.0)
         c = int(np.argmax(s))  # first maximum: the lower index wins ties
+        if legs is not None and not legs_pass(np.array([c]))[0]:
+            failed[c] = True  # the slice is tested only where a box passes: it is rarer
+            continue
         around = ok & (np.max(np.abs(grid.centres - grid.centres[c]), axis=1) <= near)
+        if legs is not None:
+            idx = np.flatnonzero(around)
+            around[idx[~legs_pass(idx)]] = False
         w = s[around]
         xy.append((w[:, None] * grid.centres[around]).sum(axis=0) / w.sum())
         score.append(s[c])
@@ -100,6 +130,8 @@ def detect_on_floor(
             for k in range(explained.rects.shape[1]):
                 counts.explain(k, explained.rects[c, k])
             occ = counts.map(min_free)
+            over, mean = occ.cameras_over(threshold), occ.mean_visible()
+            failed[:] = False  # what is explained changed: a slice may now be hidden
     return FloorDetections(
         np.array(xy, dtype=np.float64).reshape(-1, 2),
         np.array(score, dtype=np.float64),
@@ -119,13 +151,21 @@ class DetectionScan:
     min_separation_m: float = 0.5
     explained: GridProjection | None = None
     min_free: float = 0.5
+    legs: GridProjection | None = None
+    legs_threshold: float = 0.0
 
     @classmethod
     def from_attributes(
-        cls, owner: object, projection: GridProjection, grid: FloorGrid, explained: GridProjection
+        cls,
+        owner: object,
+        projection: GridProjection,
+        grid: FloorGrid,
+        explained: GridProjection,
+        legs: GridProjection | None = None,
     ) -> DetectionScan:
         """The scan of a tracker with attributes ``occupancy_threshold``, ``min_cameras``,
-        ``min_separation_m`` and ``min_free`` (the trackers' parameter names)."""
+        ``min_separation_m``, ``min_free`` and, with ``legs``, ``legs_threshold`` (the
+        trackers' parameter names)."""
         return cls(
             projection,
             grid,
@@ -134,6 +174,8 @@ class DetectionScan:
             owner.min_separation_m,  # type: ignore[attr-defined]
             explained,
             owner.min_free,  # type: ignore[attr-defined]
+            legs,
+            getattr(owner, "legs_threshold", 0.0) if legs is not None else 0.0,
         )
 
     def __call__(
@@ -150,4 +192,6 @@ class DetectionScan:
             self.explained,
             min_free=self.min_free,
             excluded=excluded,
+            legs=self.legs,
+            legs_threshold=self.legs_threshold,
         )

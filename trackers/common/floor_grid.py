@@ -28,32 +28,37 @@ class BoxModel:
 
     ``width_m`` along world x, ``depth_m`` along world y (the orientation of
     a person is unknown at detection, so the default footprint is square),
-    ``height_m`` from the floor up. The box centre is at ``height_m / 2``.
+    ``height_m`` from its bottom up, the bottom ``lift_m`` above the floor
+    (0: standing on it; a lifted box is a horizontal slice of a person's).
+    The box centre is at ``lift_m + height_m / 2``.
     """
 
     width_m: float = 0.5
     depth_m: float = 0.5
     height_m: float = 1.75
+    lift_m: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("width_m", "depth_m", "height_m"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise UserInputError(f"box model: {name} must be a positive number, got {value!r}")
+        if not (np.isfinite(self.lift_m) and self.lift_m >= 0):
+            raise UserInputError(f"box model: lift_m must be a number >= 0, got {self.lift_m!r}")
 
     @property
     def centre_z(self) -> float:
         """Height of the box centre above the floor, metres."""
-        return self.height_m / 2.0
+        return self.lift_m + self.height_m / 2.0
 
     def vertices(self, floor_xy: ArrayLike) -> NDArray[np.float64]:
-        """The 8 corners (n, 8, 3) of boxes standing on floor points ``floor_xy`` (n, 2), metres."""
+        """The 8 corners (n, 8, 3) of boxes above floor points ``floor_xy`` (n, 2), metres."""
         xy = np.asarray(floor_xy, dtype=np.float64).reshape(-1, 2)
         hx, hy = self.width_m / 2.0, self.depth_m / 2.0
         offsets = np.array(
             [
                 (sx * hx, sy * hy, z)
-                for z in (0.0, self.height_m)
+                for z in (self.lift_m, self.lift_m + self.height_m)
                 for sx in (-1, 1)
                 for sy in (-1, 1)
             ]

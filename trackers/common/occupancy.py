@@ -189,6 +189,30 @@ class OccupancyCounts:
         self.fg_px[:, camera] -= _sums(new_fg, corners)
 
     @property
+    def excluding(self) -> bool:
+        """Whether any pixel is explained (then `map` applies the ``min_free`` test)."""
+        return self._excluding
+
+    def counts_in(
+        self, camera: int, rects: np.ndarray
+    ) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.int64]]:
+        """Foreground, free and total pixels (k,) of other rectangles (k, 4) ``x0, y0, x1,
+        y1`` of ``camera`` (clipped to the image), with what is explained so far left out:
+        the counts `map` keeps for the grid's own rectangles, for a few others."""
+        fg, done = self._fg[camera], self._done[camera]
+        h, w = fg.shape
+        out = np.zeros((3, len(rects)), dtype=np.int64)
+        for i, (x0, y0, x1, y1) in enumerate(np.asarray(rects).tolist()):
+            x0, y0 = min(max(x0, 0), w), min(max(y0, 0), h)
+            x1, y1 = min(max(x1, x0), w), min(max(y1, y0), h)
+            if x1 > x0 and y1 > y0:
+                d = done[y0:y1, x0:x1]
+                out[0, i] = np.count_nonzero(fg[y0:y1, x0:x1] > d)
+                out[2, i] = d.size
+                out[1, i] = d.size - np.count_nonzero(d)
+        return out[0], out[1], out[2]
+
+    @property
     def explained(self) -> list[np.ndarray]:
         """Per camera (H, W) uint8, 1 where pixels are explained (excluded or by `explain`)."""
         return self._done

@@ -125,6 +125,14 @@ class ReferenceTracker(Tracker):
       `_duplicates`). ``birth_scan``: newcomers come from a second scan with
       the tracked targets' regions explained (§3.1.2 "cells taken by
       existing targets"), which keeps ghosts from being born.
+      ``legs_threshold``, ``legs_band_m``: a camera counts for a floor cell in
+      the scan only while the slice ``legs_band_m`` of its box (0.45-0.9 m:
+      thighs, above a desk) is also this much foreground, or not in view; 0 is
+      off. Not in the paper: foreground hanging in the air (a robot arm's
+      links) fills the boxes of the cells its lines of sight cross in their
+      upper part only (`common.detection.detect_on_floor`). ``keep_out``:
+      floor polygons ``[[[x, y], ...], ...]`` (metres) where no target is
+      born (a machine's cell); a target born outside may walk in.
     - ``flow``: ``dis``, ``farneback`` or ``none``; ``flow_scale``: its
       resolution (`preprocess.FlowConfig`).
     - ``histogram_bins``: (hue, saturation) bins; ``histogram_parts``: bands
@@ -189,6 +197,9 @@ class ReferenceTracker(Tracker):
         detection_sigma_m: float = 0.2,
         duplicate_m: float = 0.3,
         birth_scan: bool = True,
+        keep_out: Sequence[Sequence[Sequence[float]]] = (),
+        legs_threshold: float = 0.2,
+        legs_band_m: tuple[float, float] = (0.45, 0.9),
         n_init: int = 3,
         max_misses: int = 10,
         flow: str = "dis",
@@ -252,6 +263,9 @@ class ReferenceTracker(Tracker):
         self.detection_sigma_m = detection_sigma_m
         self.duplicate_m = duplicate_m
         self.birth_scan = birth_scan
+        self.keep_out = keep_out
+        self.legs_threshold = legs_threshold
+        self.legs_band_m = legs_band_m
         self.n_init = n_init
         self.max_misses = max_misses
         self.flow = flow
@@ -320,6 +334,21 @@ class ReferenceTracker(Tracker):
                 raise UserInputError(
                     f"{where}: {name} must be a number >= 0 (0: off), got {value!r}"
                 )
+        if not 0.0 <= self.legs_threshold <= 1.0:
+            raise UserInputError(
+                f"{where}: legs_threshold must be in [0, 1] (0: off), got {self.legs_threshold!r}"
+            )
+        band = self.legs_band_m
+        if not (
+            isinstance(band, Sequence)
+            and len(band) == 2
+            and all(isinstance(v, int | float) for v in band)
+            and 0.0 <= band[0] < band[1] <= self.box_height_m
+        ):
+            raise UserInputError(
+                f"{where}: legs_band_m must be [low, high] metres with 0 <= low < high <= "
+                f"box_height_m ({self.box_height_m}), got {band!r}"
+            )
         if not 0.0 <= self.min_visible <= 1.0:
             raise UserInputError(
                 f"{where}: min_visible must be in [0, 1], got {self.min_visible!r}"
@@ -341,6 +370,28 @@ class ReferenceTracker(Tracker):
             value = getattr(self, name)
             if not (isinstance(value, int | float) and np.isfinite(value) and value >= 0):
                 raise UserInputError(f"{where}: {name} must be a number >= 0, got {value!r}")
+
+    def _keep_out_zones(self) -> list[Any]:
+        """``keep_out`` as `TrackingArea` polygons; a bad one is refused with its index."""
+        from pydantic import ValidationError
+
+        from mhbench.scenario.room import TrackingArea
+
+        if isinstance(self.keep_out, str | bytes) or not isinstance(self.keep_out, Sequence):
+            raise UserInputError(
+                f"reference tracker: keep_out must be a list of floor polygons "
+                f"[[x, y], ...] in metres, got {self.keep_out!r}"
+            )
+        zones = []
+        for i, polygon in enumerate(self.keep_out):
+            try:
+                zones.append(TrackingArea(polygon=polygon))
+            except ValidationError as exc:
+                raise UserInputError(
+                    f"reference tracker: keep_out[{i}]: expected a polygon of >= 3 (x, y) "
+                    f"vertices in metres, got {polygon!r} ({exc.errors()[0]['msg']})"
+                ) from None
+        return zones
 
     def _rules(self) -> Any:
         """The §4.4 rule bank: ``fusion_rules`` or `DEFAULT_TRACKER_RULES`, validated."""
@@ -401,9 +452,15 @@ class ReferenceTracker(Tracker):
         self.grid_ = FloorGrid.over(scene.tracking_area, self.cell_m, self.margin_m)
         self.projection_ = project_grid(self.grid_, box, cams, self.min_in_view)
         self.explained_ = project_grid(self.grid_, wide, cams, 0.0)
+        legs = None
+        if self.legs_threshold > 0:
+            low, high = self.legs_band_m
+            band = BoxModel(self.detect_box_m, self.detect_box_m, high - low, lift_m=low)
+            legs = project_grid(self.grid_, band, cams, self.min_in_view)
         self.scan_ = DetectionScan.from_attributes(
-            self, self.projection_, self.grid_, self.explained_
+            self, self.projection_, self.grid_, self.explained_, legs
         )
+        self.keep_out_ = self._keep_out_zones()
         fg = ForegroundParams.from_attributes(self)
         self.plates_ = scene.backgrounds
         self.backgrounds_ = [
@@ -599,6 +656,8 @@ class ReferenceTracker(Tracker):
         if len(free) and len(estimate):  # not on top of a target that took another detection
             gap = np.hypot(*(free[:, None, :] - estimate[None, :, :2]).transpose(2, 0, 1))
             free = free[gap.min(axis=1) >= keep_off]
+        for zone in self.keep_out_:
+            free = free[~zone.contains(free)]
         return free
 
     def _watch_lighting(self, images: list[np.ndarray]) -> None:
