@@ -77,7 +77,9 @@ def detect_on_floor(
     trusted. ``legs``: the grid projected with a slice of the box (a lifted
     `BoxModel`, e.g. 0.45-0.9 m, a person's thighs); with it a camera counts
     for a cell only while the slice's occupancy is also >= ``legs_threshold``
-    there, or the slice is not seen (out of view, or mostly explained). A
+    there, or the slice is not seen (out of view, or mostly explained); it
+    is tested on the best cell only, the position is still refined over the
+    neighbours that pass the box test. A
     person fills the whole height of the box in every camera (a desk may hide
     the feet, not the thighs); foreground that hangs in the air, such as a
     moving robot arm, fills a box where its lines of sight cross only in
@@ -93,17 +95,17 @@ def detect_on_floor(
     near = 1.5 * grid.cell_m + 1e-9
     xy, score, cell = [], [], []
 
-    def legs_pass(cells: NDArray[np.int64]) -> NDArray[np.bool_]:
-        """(k,) bool: ``min_cameras`` cameras see the cells' boxes and their legs slices."""
+    def legs_pass(c: int) -> bool:
+        """Whether ``min_cameras`` cameras see cell ``c``'s box and its legs slice."""
         assert legs is not None
-        n = np.zeros(len(cells), dtype=np.int64)
-        for k in range(occ.fraction.shape[1]):
-            box = occ.visible[cells, k] & (occ.fraction[cells, k] >= threshold)
-            fg, free, area = counts.counts_in(k, legs.rects[cells, k])
-            seen = legs.visible[cells, k] & (free >= min_free * area if counts.excluding else True)
-            share = np.divide(fg, free, out=np.zeros(len(cells)), where=free > 0)
-            n += box & (~seen | (share >= legs_threshold))
-        return n >= min_cameras
+        n = 0
+        for k in np.flatnonzero(occ.visible[c] & (occ.fraction[c] >= threshold)).tolist():
+            fg, free, area = (v[0] for v in counts.counts_in(k, legs.rects[c, k][None]))
+            seen = legs.visible[c, k] and (free >= min_free * area or not counts.excluding)
+            n += not seen or (free > 0 and fg >= legs_threshold * free)
+            if n >= min_cameras:
+                return True
+        return False
 
     occ = counts.map(min_free)
     over, mean = occ.cameras_over(threshold), occ.mean_visible()
@@ -114,13 +116,12 @@ def detect_on_floor(
             break
         s = np.where(ok, mean, -1.0)
         c = int(np.argmax(s))  # first maximum: the lower index wins ties
-        if legs is not None and not legs_pass(np.array([c]))[0]:
+        if legs is not None and not legs_pass(c):
             failed[c] = True  # the slice is tested only where a box passes: it is rarer
             continue
+        # the position: over the neighbours that pass the box test (the slice says
+        # whether someone stands there, not where)
         around = ok & (np.max(np.abs(grid.centres - grid.centres[c]), axis=1) <= near)
-        if legs is not None:
-            idx = np.flatnonzero(around)
-            around[idx[~legs_pass(idx)]] = False
         w = s[around]
         xy.append((w[:, None] * grid.centres[around]).sum(axis=0) / w.sum())
         score.append(s[c])
