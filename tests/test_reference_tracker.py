@@ -133,8 +133,9 @@ def test_nobody_is_born_in_a_keep_out_zone_but_a_target_may_walk_in():
     assert all(t.x > -0.3 for t in out[first])
     # a target born outside keeps its track into the zone
     back = [MultiViewFrame(i, i / FPS, f.images) for i, f in enumerate(frames[::-1])]
-    out = run(ReferenceTracker(seed=1, particles=300, histogram_scale=0.5, keep_out=[zone]),
-              scene, back)
+    out = run(
+        ReferenceTracker(seed=1, particles=300, histogram_scale=0.5, keep_out=[zone]), scene, back
+    )
     assert out[2] and all(len(t) == 1 for t in out[2:])
     assert out[-1][0].x < -0.5
 

@@ -311,7 +311,7 @@ def test_detection_finds_each_person_once_without_ghosts() -> None:
 
 
 def _slice_masks(cams, xy, low_m: float, high_m: float, width_m: float = 0.4) -> list:
-    """Per camera a mask that is foreground where a box ``low_m``..``high_m`` above ``xy`` projects."""
+    """Per camera a mask, foreground where a box ``low_m``..``high_m`` above ``xy`` projects."""
     masks = []
     for cam in cams:
         mask = np.zeros((cam.height, cam.width), np.uint8)

@@ -54,7 +54,8 @@ appearance), ``appearance_rate=0`` (references frozen at detection),
 Measured (docs/reference-tracker.md has every dataset and ablation, with the
 commands): ``paper-five-targets`` rendered with Cycles at 640x480, defaults:
 MOTA 0.993, IDF1 0.996, no id switch, per-target error std 4-7 cm in x and y;
-17.8 frames/s on the two-core machine (``benchmarks/reference_speed.py``).
+16.6-17.8 frames/s on the two-core machine (``benchmarks/reference_speed.py``,
+docs/benchmarks.md).
 """
 
 from __future__ import annotations
