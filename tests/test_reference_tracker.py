@@ -159,6 +159,10 @@ def test_bad_parameters_are_reported():
         ReferenceTracker(flow="lucas").reset(scene)
     with pytest.raises(UserInputError, match=r"keep_out\[0\]: expected a polygon"):
         ReferenceTracker(keep_out=[[[0, 0], [1, 0]]]).reset(scene)
+    with pytest.raises(UserInputError, match="legs_threshold must be in"):
+        ReferenceTracker(legs_threshold="high").reset(scene)
+    with pytest.raises(UserInputError, match="legs_band_m must be"):
+        ReferenceTracker(legs_band_m=[0.9, 0.45]).reset(scene)
     with pytest.raises(UserInputError, match="keep_out must be a list"):
         ReferenceTracker(keep_out="robot").reset(scene)
 

@@ -77,14 +77,14 @@ def detect_on_floor(
     trusted. ``legs``: the grid projected with a slice of the box (a lifted
     `BoxModel`, e.g. 0.45-0.9 m, a person's thighs); with it a camera counts
     for a cell only while the slice's occupancy is also >= ``legs_threshold``
-    there, or the slice is not seen (out of view, or mostly explained); it
-    is tested on the best cell only, the position is still refined over the
-    neighbours that pass the box test. A
+    there, or the slice is not seen (out of view, or mostly explained). A
     person fills the whole height of the box in every camera (a desk may hide
     the feet, not the thighs); foreground that hangs in the air, such as a
-    moving robot arm, fills a box where its lines of sight cross only in
-    its upper part. At most ``max_targets`` detections. Deterministic: ties
-    go to the lower cell index.
+    moving robot arm, fills a box where its lines of sight cross only in its
+    upper part. The slice is tested on the best cell only; the position is
+    still refined over the neighbours that pass the box test. At most
+    ``max_targets`` detections. Deterministic: ties go to the lower cell
+    index.
     """
     if not 0.0 < threshold <= 1.0:
         raise UserInputError(f"detection: threshold must be in (0, 1], got {threshold!r}")

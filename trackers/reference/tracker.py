@@ -335,7 +335,8 @@ class ReferenceTracker(Tracker):
                 raise UserInputError(
                     f"{where}: {name} must be a number >= 0 (0: off), got {value!r}"
                 )
-        if not 0.0 <= self.legs_threshold <= 1.0:
+        legs = self.legs_threshold
+        if isinstance(legs, bool) or not (isinstance(legs, int | float) and 0.0 <= legs <= 1.0):
             raise UserInputError(
                 f"{where}: legs_threshold must be in [0, 1] (0: off), got {self.legs_threshold!r}"
             )
