@@ -176,7 +176,7 @@ class DetectionScan:
             explained,
             owner.min_free,  # type: ignore[attr-defined]
             legs,
-            getattr(owner, "legs_threshold", 0.0) if legs is not None else 0.0,
+            owner.legs_threshold if legs is not None else 0.0,  # type: ignore[attr-defined]
         )
 
     def __call__(
