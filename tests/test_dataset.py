@@ -117,7 +117,8 @@ def test_round_trip_frames_and_cameras(dataset_root: Path) -> None:
 
 def test_manifest_contents(dataset_root: Path) -> None:
     manifest = json.loads((dataset_root / "manifest.json").read_text())
-    assert manifest["format_version"] == FORMAT_VERSION == "1.0"
+    assert manifest["format_version"] == FORMAT_VERSION == "1.1"
+    assert manifest["initial_plate"] == "on" and manifest["sealed"] is False
     assert manifest["cameras"] == list(CAMERA_NAMES)
     assert manifest["fps"] == FPS and manifest["n_frames"] == N_FRAMES and manifest["seed"] == 7
     assert list(manifest["files"]) == sorted(manifest["files"])
@@ -644,3 +645,13 @@ def test_frame_condition_is_the_majority_with_ties_to_a_bad_light() -> None:
     assert frame_condition(["saturated", "insufficient"]) == "insufficient"  # then alphabetical
     with pytest.raises(ValueError, match="no labels"):
         frame_condition([])
+
+
+@pytest.mark.parametrize(
+    ("initial", "expected"),
+    [(None, "initial_plate is missing"), ("dusk", "initial_plate 'dusk' names no background")],
+)
+def test_initial_plate_must_name_a_plate(tmp_path: Path, initial: str | None, expected: str) -> None:
+    with pytest.raises(UserInputError, match=expected):
+        write_dataset(tmp_path / "ds", initial_plate=initial)
+    assert not (tmp_path / "ds").exists()

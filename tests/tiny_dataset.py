@@ -155,6 +155,7 @@ def write_dataset(root: Path, **finalize_kw: object) -> dict[str, pd.DataFrame]:
             "n_frames": N_FRAMES,
             "blender_version": "5.3.0",
             "mhbench_version": "0.1.0",
+            "initial_plate": "on",
         }
         kw.update(finalize_kw)
         w.finalize(**kw)  # type: ignore[arg-type]

@@ -36,7 +36,7 @@ __all__ = [
 ]
 
 #: The dataset format this code writes and reads (``major.minor``).
-FORMAT_VERSION = "1.0"
+FORMAT_VERSION = "1.1"
 _VERSION_RE = re.compile(r"([0-9]+)\.([0-9]+)")
 _SHA256_RE = re.compile(r"[0-9a-f]{64}")
 
@@ -59,6 +59,11 @@ class Manifest(BaseModel):
     ``files`` maps every file of the dataset except ``manifest.json`` itself
     (relative POSIX path) to its lowercase hex sha256; it is written sorted.
     ``cameras`` is the calibration order. ``fps`` in frames per second.
+    ``initial_plate``: the lighting state of the empty-scene plate that shows
+    frame 0's light (what a system set up before the recording has, the
+    ``initial`` protocol), None without plates; ``sealed``: the dataset was
+    handed out without its ground truth (`mhbench.dataset.seal`). Both since
+    format 1.1.
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True)
@@ -73,6 +78,8 @@ class Manifest(BaseModel):
     cameras: tuple[str, ...] = Field(min_length=1)
     files: dict[str, str]
     shards: tuple[ShardStatus, ...] = ()
+    initial_plate: str | None = None
+    sealed: bool = False
 
     @field_validator("fps")
     @classmethod

@@ -115,7 +115,7 @@ def verify_dataset(path: str | os.PathLike[str], *, check_hashes: bool = True) -
     cameras = manifest.cameras if manifest is not None else tuple(sizes)
     _check_tables(root, present, manifest, cameras, found)
     _check_frames(present, root, manifest, cameras, sizes, found)
-    _check_backgrounds(present, root, cameras, sizes, found)
+    _check_backgrounds(present, root, manifest, cameras, sizes, found)
     _check_layout(present, found)
     return VerifyReport(root, found.result())
 
@@ -392,6 +392,7 @@ def _check_frames(
 def _check_backgrounds(
     present: set[str],
     root: Path,
+    manifest: Manifest | None,
     cameras: tuple[str, ...],
     sizes: dict[str, tuple[int, int]],
     found: _Problems,
@@ -428,6 +429,21 @@ def _check_backgrounds(
                 f"{BACKGROUND_DIR}/{cam}",
                 f"no plate for lighting state(s) {sorted(lacking)} that other cameras have",
             )
+    if manifest is None:
+        return
+    initial = manifest.initial_plate
+    if initial is not None and initial not in every:
+        found.add(
+            MANIFEST,
+            f"initial_plate {initial!r} names no background plate "
+            f"(states: {', '.join(sorted(every)) or 'none'})",
+        )
+    elif initial is None and every and manifest.format_version != "1.0":
+        found.add(
+            MANIFEST,
+            "initial_plate is missing: a dataset with background plates names the one "
+            "that shows frame 0's light",
+        )
 
 
 _TOP_LEVEL_FILES = {MANIFEST, SCENARIO, CALIBRATION}

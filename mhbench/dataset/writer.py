@@ -184,13 +184,17 @@ class DatasetWriter:
         blender_version: str | None = None,
         scenario_hash: str | None = None,
         shards: Iterable[ShardStatus] = (),
+        initial_plate: str | None = None,
+        sealed: bool = False,
     ) -> Path:
         """Hash every file, write ``manifest.json``, verify, and rename the folder to ``root``.
 
         ``fps`` in frames per second; ``n_frames`` frames per camera.
         ``scenario_hash`` defaults to the sha256 of ``scenario.yaml``;
         ``mhbench_version`` to the installed version. The camera list comes
-        from ``calibration.json``. Raises :class:`UserInputError` listing
+        from ``calibration.json``. ``initial_plate``: the lighting state of
+        the plate that shows frame 0's light (required when there are
+        plates); ``sealed``: written without ground truth. Raises :class:`UserInputError` listing
         every problem :func:`verify_dataset` finds; then nothing is published.
         Returns ``root``.
         """
@@ -219,6 +223,8 @@ class DatasetWriter:
                 cameras=tuple(c.name for c in cameras),
                 files=files,
                 shards=tuple(shards),
+                initial_plate=initial_plate,
+                sealed=sealed,
             )
         except ValueError as e:
             raise UserInputError(f"{self.root}: invalid manifest fields: {e}") from None

@@ -357,6 +357,7 @@ def _finalize(run: _Run, shards: list[Shard], n_frames: int, blender_version: st
         blender_version=blender_version,
         scenario_hash=s.content_hash(),
         shards=status,
+        initial_plate=next((name for name, frame in shards[0].plates if frame == 0), None),
     )
     shutil.rmtree(run.work, ignore_errors=True)
     return path
