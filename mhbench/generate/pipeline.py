@@ -62,7 +62,7 @@ from mhbench.generate.workers import WorkerCommand, WorkerFailed, run_worker
 from mhbench.scenario import LoadedScenario, Scenario, scenario_to_yaml
 from mhbench.scenario.motion import frame_times, plan_tracks
 
-__all__ = ["PRESETS", "GenerateOptions", "GenerateResult", "generate"]
+__all__ = ["PRESETS", "GenerateOptions", "GenerateResult", "generate", "planned_scenario"]
 
 PRESETS: dict[str, dict[str, Any]] = {
     "quick": {"resolution_scale": 0.5, "samples": 4, "max_bounces": 0, "denoise": False},
@@ -119,6 +119,12 @@ def _apply_options(s: Scenario, opts: GenerateOptions) -> Scenario:
             )
         update["cameras"] = [c for c in s.cameras if c.name in opts.cameras]
     return s.model_copy(update=update)
+
+
+def planned_scenario(loaded: LoadedScenario, opts: GenerateOptions) -> Scenario:
+    """The scenario ``generate`` renders for ``opts`` (preset, engine and cameras applied);
+    its ``content_hash()`` is the ``scenario_hash`` of the dataset it makes."""
+    return _apply_options(loaded.scenario, opts)
 
 
 def _plates(s: Scenario, times: np.ndarray) -> list[tuple[str, int]]:

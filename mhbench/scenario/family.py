@@ -29,7 +29,16 @@ import yaml
 
 from mhbench.errors import UserInputError
 
-__all__ = ["FAMILIES", "MAX_DRAWS", "Family", "draw_family", "family_names", "family_yaml"]
+__all__ = [
+    "FAMILIES",
+    "MAX_DRAWS",
+    "Family",
+    "draw_family",
+    "family_names",
+    "family_spread",
+    "family_yaml",
+    "spread_table",
+]
 
 MAX_DRAWS = 25
 """Draws tried per seed before a family gives up (none needed more than 3 in seeds 0-1999)."""
@@ -111,6 +120,21 @@ def _furniture(
     return out
 
 
+MAX_LENS_STRETCH = 1.3
+"""Largest ratio of undistorted to distorted radius at an image corner that a drawn lens
+may have: beyond it the pinhole Blender renders for the camera grows without bound."""
+
+
+def _plausible_lens(k1: float, k2: float, corner: float) -> bool:
+    """Whether radial distortion ``r_d = r (1 + k1 r^2 + k2 r^4)`` (normalised radii) is
+    monotonic out to the image corner ``corner`` and stretches it at most
+    `MAX_LENS_STRETCH`: a barrel lens a real calibration would give."""
+    r = np.linspace(0.0, MAX_LENS_STRETCH * corner, 400)
+    rd = r * (1 + k1 * r**2 + k2 * r**4)
+    monotonic = bool(np.all(np.diff(rd) > 0))
+    return monotonic and bool(rd[-1] >= corner)
+
+
 def _cameras(
     rng: np.random.Generator, sx: float, sy: float, sz: float, ax: float, ay: float
 ) -> list[dict[str, Any]]:
@@ -146,12 +170,11 @@ def _cameras(
             },
         }
         if rng.uniform() < 0.5:
-            camera["distortion"] = [
-                _r(rng.uniform(-0.25, -0.02), 4),
-                _r(rng.uniform(0.0, 0.08), 4),
-                _r(rng.normal(0, 5e-4), 5),
-                _r(rng.normal(0, 5e-4), 5),
-            ]
+            k1, k2 = _r(rng.uniform(-0.2, -0.02), 4), _r(rng.uniform(0.0, 0.06), 4)
+            if _plausible_lens(k1, k2, math.hypot(w / 2, h / 2) / fx):
+                camera["distortion"] = [
+                    k1, k2, _r(rng.normal(0, 5e-4), 5), _r(rng.normal(0, 5e-4), 5)
+                ]  # fmt: skip
         out.append(camera)
     return out
 
@@ -314,7 +337,7 @@ def _draw_lab(rng: np.random.Generator, name: str) -> dict[str, Any]:
     room, sx, sy, sz = _room(rng)
     margin = rng.uniform(0.9, 1.4)
     ax, ay = _r(sx / 2 - margin, 2), _r(sy / 2 - margin, 2)
-    duration = _r(rng.uniform(8.0, 12.0), 0)
+    duration = _r(rng.uniform(6.0, 9.0), 0)
     room["furniture"] = _furniture(rng, sx, sy, ax, ay)
     return {
         "name": name,
@@ -394,3 +417,81 @@ def family_yaml(family: str, seed: int) -> str:
     """``draw_family(family, seed)`` as YAML text: same family and seed, same bytes."""
     header = f"# Scenario family {family!r}, seed {seed}: mhbench scenarios family {family} --seed {seed}\n"
     return header + _dump(draw_family(family, seed))
+
+
+def _light_kinds(data: dict[str, Any]) -> list[str]:
+    """The light events of a drawn scenario (an event shared by several panels counts once)."""
+    seen: list[tuple] = []
+    for light in data["lights"]:
+        for entry in light["schedule"]:
+            if entry["type"] == "keyframe":
+                continue
+            key = tuple(sorted(entry.items()))
+            if key not in seen:
+                seen.append(key)
+    return [dict(k)["type"] for k in seen]
+
+
+def family_spread(family: str, seeds: range) -> list[dict[str, Any]]:
+    """One row of facts per seed: room, cameras, people and light events of its draw."""
+    rows = []
+    for seed in seeds:
+        d = draw_family(family, seed)
+        sx, sy, sz = d["room"]["size"]
+        cams = d["cameras"]
+        humans = d["humans"]
+        kinds = _light_kinds(d)
+        rows.append(
+            {
+                "seed": seed,
+                "room_area_m2": sx * sy,
+                "room_height_m": sz,
+                "duration_s": d["duration_s"],
+                "furniture": len(d["room"]["furniture"]),
+                "cameras": len(cams),
+                "distorted_cameras": sum("distortion" in c for c in cams),
+                "camera_height_m": [c["extrinsics"]["position"][2] for c in cams],
+                "hfov_deg": [
+                    math.degrees(2 * math.atan(c["resolution"][0] / 2 / c["intrinsics"]["fx"]))
+                    for c in cams
+                ],
+                "humans": len(humans),
+                "look_alike_pairs": sum("same_as" in h["appearance"] for h in humans),
+                "motions": [h["motion"]["type"] for h in humans],
+                "light_events": kinds,
+            }
+        )
+    return rows
+
+
+def spread_table(rows: list[dict[str, Any]]) -> str:
+    """The rows of `family_spread` as a Markdown table: ranges and medians of numbers,
+    counts of kinds."""
+    from collections import Counter
+
+    def numbers(key: str) -> str:
+        values = np.concatenate([np.atleast_1d(np.asarray(r[key], dtype=float)) for r in rows])
+        return f"{values.min():.3g} / {np.median(values):.3g} / {values.max():.3g}"
+
+    def counts(key: str) -> str:
+        c = Counter(k for r in rows for k in r[key])
+        return ", ".join(f"{k} {v}" for k, v in sorted(c.items(), key=lambda kv: -kv[1]))
+
+    lines = [
+        f"| over {len(rows)} seeds ({rows[0]['seed']}-{rows[-1]['seed']}) | min / median / max, or counts |",
+        "|---|---|",
+        f"| room floor area, m² | {numbers('room_area_m2')} |",
+        f"| room height, m | {numbers('room_height_m')} |",
+        f"| duration, s | {numbers('duration_s')} |",
+        f"| furniture pieces | {numbers('furniture')} |",
+        f"| cameras | {numbers('cameras')} |",
+        f"| cameras with lens distortion | {numbers('distorted_cameras')} |",
+        f"| camera height, m | {numbers('camera_height_m')} |",
+        f"| horizontal field of view, degrees | {numbers('hfov_deg')} |",
+        f"| humans | {numbers('humans')} |",
+        f"| look-alike pairs (`same_as`) | {numbers('look_alike_pairs')} |",
+        f"| motions (humans) | {counts('motions')} |",
+        f"| light events (scenarios without: {sum(not r['light_events'] for r in rows)}) "
+        f"| {counts('light_events')} |",
+    ]
+    return "\n".join(lines) + "\n"
