@@ -165,6 +165,13 @@ def generate(
     blender: Annotated[
         Path | None, typer.Option(help="A Blender executable to use instead of the bpy module.")
     ] = None,
+    seal: Annotated[
+        Path | None,
+        typer.Option(
+            help="Seal each dataset: OUTPUT/<name> holds no ground truth, its truth bundle "
+            "goes to SEAL/<name> (score it with --truth SEAL)."
+        ),
+    ] = None,
 ) -> None:
     """Render a scenario (every variant of a sweep) into dataset folders with ground truth."""
     from mhbench.generate import GenerateOptions, generate_all
@@ -183,13 +190,15 @@ def generate(
         overwrite=overwrite,
         blender=blender,
     )
-    for result in generate_all(scenario, output, opts):
+    for result in generate_all(scenario, output, opts, seal=seal):
         if result.shards_kept:
             typer.echo(
                 f"kept {result.shards_kept} of {result.shards_total} shards from the interrupted run"
             )
         if result.complete:
             typer.echo(f"wrote {result.path} ({result.seconds:.0f} s)")
+            if seal is not None:
+                typer.echo(f"sealed: its truth bundle is {seal / result.path.name}")
         else:
             typer.echo(
                 f"rendered {result.shards_done} of {result.shards_total} shards into {result.path}; "
@@ -232,6 +241,13 @@ def eval_(
     report: Annotated[
         bool, typer.Option(help="Write the HTML report of the runs to OUTPUT/report/.")
     ] = True,
+    truth: Annotated[
+        Path | None,
+        typer.Option(
+            help="Truth bundle of a sealed dataset, or a folder of bundles named after the "
+            "datasets (what generate --seal writes)."
+        ),
+    ] = None,
 ) -> None:
     """Run a tracker on datasets and score it; results per dataset in OUTPUT/<dataset name>/,
     one summary row per dataset (and their combination) in OUTPUT/summary.csv, and an
@@ -271,7 +287,7 @@ def eval_(
                 predictions = out / "predictions.csv"
             else:
                 predictions = run_tracker_command(tracker_cmd, ds, out, timeout or None)
-            score = score_predictions(ds, predictions, threshold)
+            score = score_predictions(ds, predictions, threshold, truth=truth)
         except MhbenchError as exc:
             failed.append(f"{ds}: {exc}")
             typer.echo(f"failed: {ds}: {exc}", err=True)
@@ -309,11 +325,15 @@ def score(
         Path | None, typer.Option("-o", "--output", help="Write results here.")
     ] = None,
     threshold: Annotated[float, typer.Option(help="Matching distance, metres.")] = 0.5,
+    truth: Annotated[
+        Path | None,
+        typer.Option(help="Truth bundle of a sealed dataset (or a folder of bundles by name)."),
+    ] = None,
 ) -> None:
-    """Score a predictions file against a dataset."""
+    """Score a predictions file against a dataset (a sealed one against its --truth bundle)."""
     from mhbench.evaluate import score_predictions, write_score
 
-    result = score_predictions(dataset, predictions, threshold)
+    result = score_predictions(dataset, predictions, threshold, truth=truth)
     if output is not None:
         write_score(result, output, predictions.stem)
     for key, value in result.summary().items():
@@ -395,14 +415,42 @@ def train_lighting(
 @app.command()
 def verify(
     dataset: Annotated[Path, typer.Argument(help="Dataset folder.")],
+    truth: Annotated[
+        Path | None,
+        typer.Option(help="Also check this truth bundle of the (sealed) dataset."),
+    ] = None,
 ) -> None:
-    """Check a dataset against its manifest and format; report every problem. Exit 2 if any."""
+    """Check a dataset against its manifest and format (and a truth bundle against the
+    dataset it is bound to); report every problem. Exit 2 if any."""
     from mhbench.dataset import verify_dataset
+    from mhbench.dataset.truth import find_bundle
+    from mhbench.dataset.verify import verify_truth
 
-    report = verify_dataset(dataset)
-    if not report.ok:
-        raise MhbenchError(str(report))
-    typer.echo(f"ok: {dataset}")
+    reports = [verify_dataset(dataset)]
+    if truth is not None:
+        reports.append(verify_truth(find_bundle(truth, dataset), dataset))
+    if not all(r.ok for r in reports):
+        raise MhbenchError("\n".join(str(r) for r in reports if not r.ok))
+    for r in reports:
+        typer.echo(f"ok: {r.root}")
+
+
+@app.command()
+def seal(
+    dataset: Annotated[Path, typer.Argument(help="A finished dataset with ground truth.")],
+    public: Annotated[Path, typer.Option(help="Folder for the public dataset (no ground truth).")],
+    truth: Annotated[Path, typer.Option(help="Folder for the truth bundle bound to it.")],
+    overwrite: Annotated[
+        bool, typer.Option(help="Replace an existing public dataset and truth bundle.")
+    ] = False,
+) -> None:
+    """Split a dataset into a public dataset to hand out and a truth bundle to score it with
+    (mhbench score/eval --truth). PUBLIC may be DATASET itself: it is then sealed in place."""
+    from mhbench.dataset.seal import seal_dataset
+
+    result = seal_dataset(dataset, public, truth, overwrite=overwrite)
+    typer.echo(f"public dataset: {result.public}")
+    typer.echo(f"truth bundle: {result.truth} (bound to {result.public_manifest_sha256})")
 
 
 @app.command()

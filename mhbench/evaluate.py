@@ -89,12 +89,16 @@ def score_predictions(
     min_cameras: int = 1,
     recovery_m: float | None = None,
     lost_window_s: float = 2.0,
+    truth: str | Path | None = None,
 ) -> Score:
     """Score a predictions table (validated with row numbers first) against a dataset.
 
     ``visible_fraction``, ``min_cameras``: the occlusion-event definition;
     ``recovery_m`` (default ``threshold_m``), ``lost_window_s``: the light-change
-    recovery (docs/metrics.md).
+    recovery (docs/metrics.md). ``truth``: the truth bundle of a sealed
+    dataset (or a folder of bundles named after their datasets), checked to
+    be bound to ``dataset`` (`mhbench.dataset.truth.open_truth`); None reads
+    the ground truth of the (unsealed) dataset itself. Both give the same Score.
     """
     from mhbench.metrics import (
         axis_errors,
@@ -106,21 +110,24 @@ def score_predictions(
         prepare_sequence,
     )
 
+    from mhbench.dataset.truth import open_truth
+
     ds = Dataset.open(dataset)
+    source = open_truth(truth, ds)
     pred = predictions if isinstance(predictions, pd.DataFrame) else read_predictions(predictions)
-    late = np.flatnonzero(((pred["frame"] < 0) | (pred["frame"] >= ds.n_frames)).to_numpy())
+    late = np.flatnonzero(((pred["frame"] < 0) | (pred["frame"] >= source.n_frames)).to_numpy())
     if len(late):
         where = predictions if isinstance(predictions, str | Path) else "predictions"
         lines = ", ".join(f"line {i + 2} (frame {int(pred['frame'].iloc[i])})" for i in late[:5])
         more = f" and {len(late) - 5} more" if len(late) > 5 else ""
         raise UserInputError(
             f"{where}: {len(late)} row(s) with frames outside the dataset's "
-            f"0..{ds.n_frames - 1}: {lines}{more}"
+            f"0..{source.n_frames - 1}: {lines}{more}"
         )
     cols = ["frame", "target_id", "x", "y", "z"]
-    gt = ds.trajectories()[cols]
+    gt = source.trajectories()[cols]
     pred = pred[cols]
-    seq = prepare_sequence(gt, pred, ds.n_frames, threshold_m, space)
+    seq = prepare_sequence(gt, pred, source.n_frames, threshold_m, space)
     ids, mapping = identity_and_mapping(seq)  # one assignment for IDF1 and the axis errors
     clear_result, matches = clear_and_matches(seq)  # one matching for CLEAR and the rest
     return Score(
@@ -132,7 +139,12 @@ def score_predictions(
         hota(seq),
         axis_errors(seq, gt, pred, mapping),
         occlusion_recovery(
-            seq, matches, ds.visibility(), ds.fps, visible_fraction, min_cameras=min_cameras
+            seq,
+            matches,
+            source.visibility(),
+            source.fps,
+            visible_fraction,
+            min_cameras=min_cameras,
         ),
         lighting_robustness(
             seq,
@@ -140,9 +152,9 @@ def score_predictions(
             gt,
             pred,
             mapping,
-            ds.lighting(),
-            ds.events(),
-            ds.fps,
+            source.lighting(),
+            source.events(),
+            source.fps,
             recovery_m,
             lost_window_s,
         ),

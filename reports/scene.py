@@ -97,10 +97,13 @@ def _scenario_fields(path: Path) -> tuple[str | None, np.ndarray | None, np.ndar
 
 
 def load_scene(dataset: Path | None) -> Scene | None:
-    """The scene of the dataset at ``dataset``; None when it is not there."""
+    """The scene of the dataset at ``dataset``; None when it is not there or is sealed
+    (its ground truth is in a truth bundle the report is not given)."""
     if dataset is None or not (dataset / "manifest.json").is_file():
         return None
     ds = Dataset.open(dataset)
+    if ds.manifest.sealed:
+        return None
     name, size, polygon = None, None, None
     if (ds.root / "scenario.yaml").is_file():
         name, size, polygon = _scenario_fields(ds.root / "scenario.yaml")

@@ -136,11 +136,22 @@ def make_tables() -> dict[str, pd.DataFrame]:
 SCENARIO_TEXT = "name: tiny\nseed: 7\ncameras: 2\n"
 
 
-def write_dataset(root: Path, **finalize_kw: object) -> dict[str, pd.DataFrame]:
-    """Write the tiny dataset at ``root``; returns the tables as the writer wrote them."""
+def write_dataset(
+    root: Path,
+    *,
+    scenario_text: str = SCENARIO_TEXT,
+    extras: dict[str, bytes] | None = None,
+    **finalize_kw: object,
+) -> dict[str, pd.DataFrame]:
+    """Write the tiny dataset at ``root``; returns the tables as the writer wrote them.
+
+    ``extras``: files to write under ``extras/`` (path relative to it -> bytes).
+    """
     written = {}
     with DatasetWriter(root) as w:
-        w.write_scenario_yaml(SCENARIO_TEXT)
+        w.write_scenario_yaml(scenario_text)
+        for rel, data in (extras or {}).items():
+            w.write_extra(rel, data)
         w.write_calibration(make_cameras())
         for c, cam in enumerate(CAMERA_NAMES):
             for f in range(N_FRAMES):

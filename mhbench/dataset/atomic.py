@@ -20,7 +20,7 @@ from typing import Self
 
 from mhbench.errors import UserInputError
 
-__all__ = ["AtomicDirectory", "atomic_path", "atomic_write_bytes", "fsync_dir"]
+__all__ = ["AtomicDirectory", "atomic_path", "atomic_write_bytes", "fsync_dir", "link_or_copy"]
 
 
 def fsync_dir(path: Path) -> None:
@@ -73,6 +73,17 @@ def atomic_write_bytes(path: str | os.PathLike[str], data: bytes | Callable[[], 
             f.write(payload)
             f.flush()
             os.fsync(f.fileno())
+
+
+def link_or_copy(src: str | os.PathLike[str], dst: str | os.PathLike[str]) -> None:
+    """Make ``dst`` a hard link to ``src``, or a copy where linking fails (another file
+    system); never a symlink. Parent folders of ``dst`` are created."""
+    out = Path(dst)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        os.link(src, out)
+    except OSError:
+        shutil.copyfile(src, out)
 
 
 class AtomicDirectory:

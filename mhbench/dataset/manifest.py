@@ -11,9 +11,10 @@ import math
 import os
 import re
 from pathlib import Path, PurePosixPath
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 from pydantic import (
+    AfterValidator,
     BaseModel,
     ConfigDict,
     Field,
@@ -27,8 +28,11 @@ from mhbench.errors import UserInputError
 
 __all__ = [
     "FORMAT_VERSION",
+    "CameraNames",
+    "FramesPerSecond",
     "Manifest",
     "ShardStatus",
+    "check_file_entries",
     "check_format_version",
     "load_manifest",
     "manifest_bytes",
@@ -39,6 +43,27 @@ __all__ = [
 FORMAT_VERSION = "1.1"
 _VERSION_RE = re.compile(r"([0-9]+)\.([0-9]+)")
 _SHA256_RE = re.compile(r"[0-9a-f]{64}")
+
+
+def _finite(v: float) -> float:
+    if not math.isfinite(v):
+        raise ValueError("fps must be finite")
+    return v
+
+
+def _camera_names(v: tuple[str, ...]) -> tuple[str, ...]:
+    for name in v:
+        if NAME_PATTERN.fullmatch(name) is None:
+            raise ValueError(f"invalid camera name {name!r}")
+    if len(set(v)) != len(v):
+        raise ValueError(f"camera names repeat: {list(v)}")
+    return v
+
+
+#: Frames per second: finite and > 0.
+FramesPerSecond = Annotated[float, Field(gt=0), AfterValidator(_finite)]
+#: Camera names in calibration order: at least one, each a valid folder name, none twice.
+CameraNames = Annotated[tuple[str, ...], Field(min_length=1), AfterValidator(_camera_names)]
 
 
 class ShardStatus(BaseModel):
@@ -73,51 +98,43 @@ class Manifest(BaseModel):
     blender_version: str | None
     seed: int
     scenario_hash: str
-    fps: float = Field(gt=0)
+    fps: FramesPerSecond
     n_frames: int = Field(ge=1)
-    cameras: tuple[str, ...] = Field(min_length=1)
+    cameras: CameraNames
     files: dict[str, str]
     shards: tuple[ShardStatus, ...] = ()
     initial_plate: str | None = None
     sealed: bool = False
 
-    @field_validator("fps")
-    @classmethod
-    def _finite(cls, v: float) -> float:
-        if not math.isfinite(v):
-            raise ValueError("fps must be finite")
-        return v
-
-    @field_validator("cameras")
-    @classmethod
-    def _camera_names(cls, v: tuple[str, ...]) -> tuple[str, ...]:
-        for name in v:
-            if NAME_PATTERN.fullmatch(name) is None:
-                raise ValueError(f"invalid camera name {name!r}")
-        if len(set(v)) != len(v):
-            raise ValueError(f"camera names repeat: {list(v)}")
-        return v
-
     @field_validator("files")
     @classmethod
     def _file_entries(cls, v: dict[str, str]) -> dict[str, str]:
-        for path, digest in v.items():
-            p = PurePosixPath(path)
-            if (
-                p.is_absolute()
-                or "\\" in path
-                or any(part in ("", ".", "..") for part in path.split("/"))
-                or path == MANIFEST
-            ):
-                raise ValueError(f"{path!r} is not a relative POSIX path inside the dataset")
-            if _SHA256_RE.fullmatch(digest) is None:
-                raise ValueError(f"{path}: {digest!r} is not a lowercase hex sha256")
-        return dict(sorted(v.items()))
+        return check_file_entries(v, MANIFEST)
 
     @model_validator(mode="after")
     def _version(self) -> Manifest:
         _parse_version(self.format_version)
         return self
+
+
+def check_file_entries(files: dict[str, str], listing: str) -> dict[str, str]:
+    """``files`` sorted by path, after checking each entry; raises ValueError naming the bad one.
+
+    Each key must be a relative POSIX path inside the folder other than
+    ``listing`` (the file that holds the list), each value a lowercase hex sha256.
+    """
+    for path, digest in files.items():
+        p = PurePosixPath(path)
+        if (
+            p.is_absolute()
+            or "\\" in path
+            or any(part in ("", ".", "..") for part in path.split("/"))
+            or path == listing
+        ):
+            raise ValueError(f"{path!r} is not a relative POSIX path inside the folder")
+        if _SHA256_RE.fullmatch(digest) is None:
+            raise ValueError(f"{path}: {digest!r} is not a lowercase hex sha256")
+    return dict(sorted(files.items()))
 
 
 def _parse_version(text: object) -> tuple[int, int]:

@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 
 from mhbench.dataset.frames import MultiViewFrame
+from mhbench.dataset.groundtruth import GroundTruthTables
 from mhbench.dataset.layout import (
     BACKGROUND_DIR,
     CALIBRATION,
@@ -21,8 +22,6 @@ from mhbench.dataset.layout import (
 )
 from mhbench.dataset.manifest import Manifest, load_manifest
 from mhbench.dataset.png import decode_png
-from mhbench.dataset.tableio import read_table
-from mhbench.dataset.tables import EVENTS, LIGHTING, TABLES, TRAJECTORIES, VISIBILITY
 from mhbench.errors import UserInputError
 
 if TYPE_CHECKING:
@@ -32,12 +31,14 @@ __all__ = ["Dataset"]
 
 
 @dataclass(frozen=True)
-class Dataset:
+class Dataset(GroundTruthTables):
     """An opened dataset folder. Open with :meth:`Dataset.open`.
 
     Nothing is cached: every accessor reads the files again. Opening checks
     the manifest and the calibration, not the file hashes (use
-    :func:`mhbench.dataset.verify_dataset` for that).
+    :func:`mhbench.dataset.verify_dataset` for that). The ground-truth
+    tables (`trajectories`, `visibility`, `lighting`, `events`) come from
+    `GroundTruthTables`; a sealed dataset has none.
 
     Attributes:
         root: the dataset folder.
@@ -142,27 +143,13 @@ class Dataset:
         return self._read_png(path, self.camera(camera))
 
     def table(self, name: str) -> pd.DataFrame:
-        """Ground-truth table ``name`` with its declared dtypes, rows sorted by its key."""
-        schema = TABLES.get(name)
-        if schema is None:
-            raise UserInputError(f"unknown table {name!r}; expected one of {', '.join(TABLES)}")
-        return read_table(schema, self.root / schema.relpath)
-
-    def trajectories(self) -> pd.DataFrame:
-        """``ground_truth/trajectories.csv``: one row per target per frame (metres, seconds, radians)."""
-        return self.table(TRAJECTORIES.name)
-
-    def visibility(self) -> pd.DataFrame:
-        """``ground_truth/visibility.csv``: one row per frame, camera and target (pixels, fractions)."""
-        return self.table(VISIBILITY.name)
-
-    def lighting(self) -> pd.DataFrame:
-        """``ground_truth/lighting.csv``: one row per frame and camera."""
-        return self.table(LIGHTING.name)
-
-    def events(self) -> pd.DataFrame:
-        """``ground_truth/events.csv``: occlusions, light changes, entries and exits (frames inclusive)."""
-        return self.table(EVENTS.name)
+        """Ground-truth table ``name``; a sealed dataset has none (its truth bundle does)."""
+        if self.manifest.sealed:
+            raise UserInputError(
+                f"dataset {self.root} is sealed: its ground truth is in its truth bundle "
+                "(give it with --truth)"
+            )
+        return super().table(name)
 
     def _span(self, start: int, stop: int | None) -> tuple[int, int]:
         stop = self.n_frames if stop is None else stop

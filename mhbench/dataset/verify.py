@@ -35,9 +35,16 @@ from mhbench.dataset.tables import (
     RowRule,
     TableSchema,
 )
+from mhbench.dataset.truth import (
+    TRUTH_FILE,
+    binding_problem,
+    bundle_file_problems,
+    load_truth_manifest,
+    shape_problem,
+)
 from mhbench.errors import UserInputError
 
-__all__ = ["MAX_PROBLEMS_PER_FILE", "Problem", "VerifyReport", "verify_dataset"]
+__all__ = ["MAX_PROBLEMS_PER_FILE", "Problem", "VerifyReport", "verify_dataset", "verify_truth"]
 
 #: Problems listed per file before the rest are summed up in one line.
 MAX_PROBLEMS_PER_FILE = 50
@@ -58,10 +65,12 @@ class Problem:
 
 @dataclass(frozen=True)
 class VerifyReport:
-    """The result of :func:`verify_dataset`: every problem found, in a stable order."""
+    """The result of :func:`verify_dataset` (or `verify_truth`, ``what`` "truth bundle"):
+    every problem found, in a stable order."""
 
     root: Path
     problems: tuple[Problem, ...]
+    what: str = "dataset"
 
     @property
     def ok(self) -> bool:
@@ -70,7 +79,7 @@ class VerifyReport:
 
     def __str__(self) -> str:
         if self.ok:
-            return f"{self.root}: dataset OK"
+            return f"{self.root}: {self.what} OK"
         lines = [f"{self.root}: {len(self.problems)} problem(s)"]
         lines += [f"  {p}" for p in self.problems]
         return "\n".join(lines)
@@ -110,10 +119,13 @@ def verify_dataset(path: str | os.PathLike[str], *, check_hashes: bool = True) -
     if manifest is not None:
         _check_files(root, manifest, present, check_hashes, found)
 
-    _check_scenario(root, present, found)
+    scenario = _check_scenario(root, present, found)
     sizes = _check_calibration(root, present, manifest, found)
     cameras = manifest.cameras if manifest is not None else tuple(sizes)
-    _check_tables(root, present, manifest, cameras, found)
+    if manifest is not None and manifest.sealed:
+        _check_sealed(present, scenario, found)
+    else:
+        _check_tables(root, present, manifest, cameras, found)
     _check_frames(present, root, manifest, cameras, sizes, found)
     _check_backgrounds(present, root, manifest, cameras, sizes, found)
     _check_layout(present, found)
@@ -177,17 +189,42 @@ def _check_files(
             )
 
 
-def _check_scenario(root: Path, present: set[str], found: _Problems) -> None:
+def _check_scenario(root: Path, present: set[str], found: _Problems) -> dict | None:
+    """The parsed ``scenario.yaml`` mapping (None, and a problem, where it is not one)."""
     if SCENARIO not in present:
         found.add(SCENARIO, "missing: every dataset has its resolved scenario")
-        return
+        return None
     try:
         parsed = yaml.safe_load((root / SCENARIO).read_bytes())
     except yaml.YAMLError as e:
         found.add(SCENARIO, f"not valid YAML ({e})")
-        return
+        return None
     if not isinstance(parsed, dict):
         found.add(SCENARIO, f"expected a YAML mapping, got {type(parsed).__name__}")
+        return None
+    return parsed
+
+
+def _check_sealed(present: set[str], scenario: dict | None, found: _Problems) -> None:
+    """A sealed dataset holds no ground truth, no labels, no humans and no light schedules."""
+    for rel in sorted(present):
+        if rel.split("/", 1)[0] in (GROUND_TRUTH_DIR, EXTRAS_DIR):
+            found.add(rel, "a sealed dataset holds no ground truth or labels: they go in its truth bundle")
+    if scenario is None:
+        return
+    if scenario.get("humans"):
+        found.add(SCENARIO, "a sealed dataset's scenario lists no humans; this one does")
+    lights = scenario.get("lights") if isinstance(scenario.get("lights"), list) else []
+    scheduled = [
+        str(light.get("name"))
+        for light in lights
+        if isinstance(light, dict) and light.get("schedule")
+    ]
+    if scheduled:
+        found.add(
+            SCENARIO,
+            f"a sealed dataset's lights have no schedule; {', '.join(scheduled)} have one",
+        )
 
 
 def _check_calibration(
@@ -450,15 +487,66 @@ _TOP_LEVEL_FILES = {MANIFEST, SCENARIO, CALIBRATION}
 _TOP_LEVEL_DIRS = {FRAMES_DIR, BACKGROUND_DIR, GROUND_TRUTH_DIR, EXTRAS_DIR}
 
 
-def _check_layout(present: set[str], found: _Problems) -> None:
+def _check_layout(
+    present: set[str],
+    found: _Problems,
+    files: set[str] = _TOP_LEVEL_FILES,
+    dirs: set[str] = _TOP_LEVEL_DIRS,
+    what: str = "the dataset format",
+) -> None:
     tables = {t.relpath for t in TABLES.values()}
     for rel in sorted(present):
         top = rel.split("/", 1)[0]
-        if rel in _TOP_LEVEL_FILES or (top in _TOP_LEVEL_DIRS and "/" in rel):
+        if rel in files or (top in dirs and "/" in rel):
             if top == GROUND_TRUTH_DIR and rel not in tables:
                 found.add(
                     rel,
                     "unexpected file in ground_truth/; optional files go under extras/",
                 )
             continue
-        found.add(rel, "not part of the dataset format; optional files go under extras/")
+        found.add(rel, f"not part of {what}; optional files go under extras/")
+
+
+def verify_truth(
+    bundle: str | os.PathLike[str],
+    dataset: str | os.PathLike[str],
+    *,
+    check_hashes: bool = True,
+) -> VerifyReport:
+    """Check the truth bundle at ``bundle`` against the sealed public dataset at ``dataset``.
+
+    Checks: ``truth.json`` parses; every file it lists exists with that
+    sha256 (``check_hashes=False`` skips the hashing) and no other file is
+    there; it is bound to ``dataset``'s ``manifest.json`` (same sha256) and
+    repeats its n_frames, fps and cameras; ``scenario.yaml`` is a mapping;
+    the ground-truth tables pass the checks `verify_dataset` makes of an
+    unsealed dataset's, against the public manifest's n_frames, fps and
+    cameras; nothing lies outside the bundle layout.
+    """
+    root, public = Path(bundle), Path(dataset)
+    if not root.is_dir():
+        return VerifyReport(root, (Problem(".", f"{root} is not a folder"),), "truth bundle")
+    found = _Problems()
+    try:
+        truth = load_truth_manifest(root / TRUTH_FILE)
+    except UserInputError as e:
+        found.add(TRUTH_FILE, _strip(str(e), root / TRUTH_FILE))
+        return VerifyReport(root, found.result(), "truth bundle")
+    for rel, message in bundle_file_problems(root, truth, check_hashes):
+        found.add(rel, message)
+    manifest: Manifest | None = None
+    try:
+        manifest = load_manifest(public / MANIFEST)
+    except UserInputError as e:
+        found.add(TRUTH_FILE, f"cannot check what it is bound to: {e}")
+    if manifest is not None:
+        problem = binding_problem(root, truth, public) or shape_problem(truth, manifest)
+        if problem is not None:
+            found.add(TRUTH_FILE, problem)
+    present = set(list_files(root))
+    _check_scenario(root, present, found)
+    _check_tables(root, present, manifest, truth.cameras, found)
+    _check_layout(
+        present, found, {TRUTH_FILE, SCENARIO}, {GROUND_TRUTH_DIR, EXTRAS_DIR}, "a truth bundle"
+    )
+    return VerifyReport(root, found.result(), "truth bundle")

@@ -8,7 +8,7 @@ import yaml
 
 from mhbench.scenario.model import Scenario
 
-__all__ = ["scenario_to_yaml"]
+__all__ = ["mapping_to_yaml", "scenario_to_yaml"]
 
 
 class _Dumper(yaml.SafeDumper):
@@ -28,10 +28,10 @@ _Dumper.add_representer(list, _represent_list)
 
 def scenario_to_yaml(scenario: Scenario) -> str:
     """The resolved scenario as YAML text; same scenario, same bytes."""
-    return yaml.dump(
-        scenario.resolved_dict(),
-        Dumper=_Dumper,
-        sort_keys=False,
-        allow_unicode=True,
-        width=100,
-    )
+    return mapping_to_yaml(scenario.resolved_dict())
+
+
+def mapping_to_yaml(data: dict[str, Any]) -> str:
+    """A scenario's data (as `Scenario.resolved_dict` gives it) as YAML text, keys in their
+    order, short lists of numbers in flow style; same data, same bytes."""
+    return yaml.dump(data, Dumper=_Dumper, sort_keys=False, allow_unicode=True, width=100)
