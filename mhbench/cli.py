@@ -128,17 +128,40 @@ def scenarios_show(
     typer.echo(scenario_to_yaml(load_scenario(path).scenario), nl=False)
 
 
-def _frames(value: str | None) -> tuple[int, int] | None:
+@scenarios_app.command("family")
+def scenarios_family(
+    name: Annotated[str | None, typer.Argument(help="Family name; omit to list them.")] = None,
+    seed: Annotated[int, typer.Option(help="Seed of the draw.", min=0)] = 0,
+    spread: Annotated[
+        str | None,
+        typer.Option(help="Instead, a table of what seeds A:B draw (rooms, cameras, people)."),
+    ] = None,
+) -> None:
+    """Print the scenario a family draws for a seed, as YAML (validated; same seed, same bytes)."""
+    from mhbench.scenario.family import FAMILIES, family_spread, family_yaml, spread_table
+
+    if name is None:
+        for fam in FAMILIES.values():
+            typer.echo(f"{fam.name}  {fam.description}")
+        return
+    if spread is not None:
+        a, b = _frames(spread, "--spread") or (0, 1)
+        typer.echo(spread_table(family_spread(name, range(a, b))), nl=False)
+        return
+    typer.echo(family_yaml(name, seed), nl=False)
+
+
+def _frames(value: str | None, option: str = "--frames") -> tuple[int, int] | None:
     if value is None:
         return None
     try:
         a, b = (int(x) for x in value.split(":"))
     except ValueError:
         raise MhbenchError(
-            f"--frames {value!r}: expected A:B with integers A < B, e.g. 0:60"
+            f"{option} {value!r}: expected A:B with integers A < B, e.g. 0:60"
         ) from None
     if not 0 <= a < b:
-        raise MhbenchError(f"--frames {value!r}: expected 0 <= A < B")
+        raise MhbenchError(f"{option} {value!r}: expected 0 <= A < B")
     return a, b
 
 
@@ -221,6 +244,19 @@ def _params(items: list[str] | None) -> dict:
     return out
 
 
+def _eval_protocol(tracker: str | None, protocol: str | None) -> str:
+    """``--protocol`` as given, else the tracker's own (oracle: oracle; others: initial);
+    refused where the tracker may not run under it."""
+    from mhbench.protocol import check_protocol, default_protocol
+    from mhbench.registry import tracker_entries
+
+    entry = tracker_entries().get(tracker) if tracker is not None else None
+    cls = entry.cls if entry is not None else None
+    chosen = protocol if protocol is not None else default_protocol(cls)
+    check_protocol(chosen, cls, tracker or "tracker-cmd")
+    return chosen
+
+
 @app.command("eval")
 def eval_(
     datasets: Annotated[list[Path], typer.Argument(help="Dataset folders.")],
@@ -229,6 +265,14 @@ def eval_(
     param: Annotated[list[str] | None, typer.Option(help="Tracker parameter key=value.")] = None,
     tracker_cmd: Annotated[
         str | None, typer.Option(help="Out-of-process tracker: 'CMD {dataset} {output}'.")
+    ] = None,
+    protocol: Annotated[
+        str | None,
+        typer.Option(
+            help="What the tracker sees: initial (frames, calibration, the plates of frame "
+            "0's light; the default), all-plates (every light state's plate: prior "
+            "knowledge) or oracle (the ground truth: the oracle's default and only protocol)."
+        ),
     ] = None,
     timeout: Annotated[
         float,
@@ -249,18 +293,10 @@ def eval_(
         ),
     ] = None,
 ) -> None:
-    """Run a tracker on datasets and score it; results per dataset in OUTPUT/<dataset name>/,
-    one summary row per dataset (and their combination) in OUTPUT/summary.csv, and an
-    HTML report in OUTPUT/report/."""
-    from mhbench.evaluate import (
-        combined_summary,
-        run_tracker_command,
-        score_predictions,
-        summary_row,
-        write_failure,
-        write_score,
-        write_summary,
-    )
+    """Run a tracker on the public view of datasets (what --protocol allows) and score it;
+    results per dataset in OUTPUT/<dataset name>/, one summary row per dataset (and their
+    combination) in OUTPUT/summary.csv, and an HTML report in OUTPUT/report/."""
+    from mhbench.evaluate import combined_summary, evaluate_run, write_summary
 
     if (tracker is None) == (tracker_cmd is None):
         raise MhbenchError(
@@ -268,43 +304,37 @@ def eval_(
         )
     if timeout < 0:
         raise MhbenchError(f"--timeout must be >= 0 seconds, got {timeout:g}")
+    chosen = _eval_protocol(tracker, protocol)
+    params = _params(param)
+    label = f"{tracker or 'tracker-cmd'}, {chosen}"
     failed, scores, rows = [], [], []
     for ds in datasets:
-        out = output / ds.name
-        for stale in ("predictions.csv", "run.json", "results.json", "summary.csv", "failure.json"):
-            (out / stale).unlink(missing_ok=True)
-        run = None
-        try:
-            if tracker is not None:
-                from mhbench import harness
-                from mhbench.registry import load_tracker
-
-                instance = load_tracker(tracker, **_params(param))
-                if timeout:
-                    run = harness.run_tracker_isolated(instance, ds, out, timeout, progress=True)
-                else:
-                    run = harness.run_tracker(instance, ds, out, progress=True)
-                predictions = out / "predictions.csv"
-            else:
-                predictions = run_tracker_command(tracker_cmd, ds, out, timeout or None)
-            score = score_predictions(ds, predictions, threshold, truth=truth)
-        except MhbenchError as exc:
-            failed.append(f"{ds}: {exc}")
-            typer.echo(f"failed: {ds}: {exc}", err=True)
-            write_failure(out, tracker or tracker_cmd or "", ds, str(exc))
-            rows.append({"run": ds.name, "status": "failed", "error": str(exc)})
+        outcome = evaluate_run(
+            ds,
+            output / ds.name,
+            tracker=tracker,
+            params=params,
+            tracker_cmd=tracker_cmd,
+            protocol=chosen,
+            timeout_s=timeout,
+            threshold_m=threshold,
+            truth=truth,
+        )
+        rows.append(outcome.row)
+        if outcome.score is None:
+            failed.append(f"{ds}: {outcome.error}")
+            typer.echo(f"failed: {ds} [{label}]: {outcome.error}", err=True)
             continue
-        name = tracker or "tracker-cmd"
-        write_score(score, out, name, run)
-        scores.append(score)
-        rows.append({"run": ds.name, "status": "ok", **summary_row(ds.name, score, run)})
-        s = score.summary()
+        scores.append(outcome.score)
+        r, run = outcome.row, outcome.run
         speed = f", {run.frames_per_second:.1f} frames/s" if run else ""
         typer.echo(
-            f"{ds.name}: MOTA {s['MOTA']:.3f}, IDF1 {s['IDF1']:.3f}, HOTA {s['HOTA']:.3f}{speed}"
+            f"{ds.name} [{label}]: MOTA {r['MOTA']:.3f}, IDF1 {r['IDF1']:.3f}, "
+            f"HOTA {r['HOTA']:.3f}{speed}"
         )
     if len(scores) > 1:
-        rows.append({"run": "combined", "status": "ok", **combined_summary(scores)})
+        combined = {"run": "combined", "status": "ok", "protocol": chosen, "suite": None}
+        rows.append({**combined, **combined_summary(scores)})
     if rows:
         write_summary(rows, output / "summary.csv")
     if report and scores:
@@ -314,6 +344,75 @@ def eval_(
     if failed:
         raise MhbenchError(
             f"{len(failed)} of {len(datasets)} runs failed; the others are in {output}"
+        )
+
+
+@app.command()
+def suite(
+    name: Annotated[str, typer.Argument(help="Suite: dev (tune here) or test (report here).")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Suite folder (shared by runs).")],
+    tracker: Annotated[str | None, typer.Option(help="Registered tracker name.")] = None,
+    param: Annotated[list[str] | None, typer.Option(help="Tracker parameter key=value.")] = None,
+    tracker_cmd: Annotated[
+        str | None, typer.Option(help="Out-of-process tracker: 'CMD {dataset} {output}'.")
+    ] = None,
+    protocol: Annotated[
+        str, typer.Option(help="What the tracker may see: initial or all-plates.")
+    ] = "initial",
+    quick: Annotated[bool, typer.Option(help="Render with the quick preset (320x240).")] = False,
+    data: Annotated[
+        Path | None, typer.Option(help="Dataset cache folder (default OUTPUT/datasets).")
+    ] = None,
+    workers: Annotated[int, typer.Option(help="Blender worker processes.", min=1)] = 2,
+    timeout: Annotated[float, typer.Option(help="Seconds allowed per tracker run.")] = 3600.0,
+    threshold: Annotated[float, typer.Option(help="Matching distance, metres.")] = 0.5,
+    rank_by: Annotated[str, typer.Option(help="Metric the leaderboard ranks by.")] = "MOTA",
+    blender: Annotated[
+        Path | None, typer.Option(help="A Blender executable to use instead of the bpy module.")
+    ] = None,
+) -> None:
+    """Generate a suite's datasets (what is not cached), run one tracker configuration on
+    every scenario, and write OUTPUT/leaderboard.md with means and bootstrap intervals."""
+    import time
+
+    from mhbench.suite import get_suite, run_suite, write_leaderboard
+
+    if (tracker is None) == (tracker_cmd is None):
+        raise MhbenchError(
+            "give exactly one of --tracker NAME and --tracker-cmd 'CMD {dataset} {output}'"
+        )
+    chosen = get_suite(name)
+    t0 = time.perf_counter()
+    result = run_suite(
+        chosen,
+        output,
+        tracker=tracker,
+        params=_params(param),
+        tracker_cmd=tracker_cmd,
+        protocol=protocol,
+        quick=quick,
+        data_dir=data,
+        workers=workers,
+        timeout_s=timeout,
+        threshold_m=threshold,
+        blender=blender,
+        echo=typer.echo,
+    )
+    board = write_leaderboard(output, rank_by)
+    means = result.means()
+    typer.echo(
+        f"suite {chosen.name} [{result.label}, {result.protocol}]: "
+        + ", ".join(
+            f"{m} {means[m]['mean']:.3f} [{means[m]['low']:.3f}, {means[m]['high']:.3f}]"
+            for m in ("MOTA", "IDF1", "HOTA")
+        )
+        + f" over {len(result.rows) - len(result.failed)} scenarios "
+        f"({time.perf_counter() - t0:.0f} s; rendering {result.generate_s:.0f} s)"
+    )
+    typer.echo(f"leaderboard: {board}")
+    if result.failed:
+        raise MhbenchError(
+            f"{len(result.failed)} of {len(result.rows)} runs failed:\n" + "\n".join(result.failed)
         )
 
 
