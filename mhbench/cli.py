@@ -367,6 +367,9 @@ def suite(
     timeout: Annotated[float, typer.Option(help="Seconds allowed per tracker run.")] = 3600.0,
     threshold: Annotated[float, typer.Option(help="Matching distance, metres.")] = 0.5,
     rank_by: Annotated[str, typer.Option(help="Metric the leaderboard ranks by.")] = "MOTA",
+    report: Annotated[
+        bool, typer.Option(help="Write the HTML report of the suite to OUTPUT/report/.")
+    ] = True,
     blender: Annotated[
         Path | None, typer.Option(help="A Blender executable to use instead of the bpy module.")
     ] = None,
@@ -410,6 +413,10 @@ def suite(
         f"({time.perf_counter() - t0:.0f} s; rendering {result.generate_s:.0f} s)"
     )
     typer.echo(f"leaderboard: {board}")
+    if report:
+        from mhbench.reports import write_suite_report
+
+        typer.echo(f"report: {write_suite_report(output)}")
     if result.failed:
         raise MhbenchError(
             f"{len(result.failed)} of {len(result.rows)} runs failed:\n" + "\n".join(result.failed)

@@ -302,13 +302,15 @@ def run_suite(
 
 
 def load_suite_runs(out_dir: Path) -> list[dict[str, Any]]:
-    """Every ``runs/*/suite.json`` under ``out_dir``, sorted by configuration label."""
+    """Every ``runs/*/suite.json`` under ``out_dir`` (sorted by folder), each with its
+    ``folder`` name added."""
     found = []
     for path in sorted((out_dir / "runs").glob("*/suite.json")):
         try:
-            found.append(json.loads(path.read_text(encoding="utf-8")))
+            facts = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, json.JSONDecodeError) as exc:
             raise UserInputError(f"{path}: cannot read ({exc})") from None
+        found.append({**facts, "folder": path.parent.name})
     return found
 
 

@@ -5,6 +5,7 @@
     SITE/index.html                     leaderboard (sortable, filterable by scenario)
     SITE/runs/<page>/index.html         one run: tables, plots (SVG), key-frame thumbnails (JPEG)
     SITE/compare/<a>--<b>/index.html    two runs on the same dataset
+    SITE/suite/<name>/index.html        a suite: ranked means with intervals, heat map
     SITE/static/                        style sheet and script (no CDN: the site works offline)
 
 The site is built in a hidden sibling folder and renamed into place, so a
@@ -27,9 +28,17 @@ from mhbench.reports.render import Entry, environment, slug, write_page
 from mhbench.reports.run_page import write_run_page
 from mhbench.reports.runs import Run, load_runs
 from mhbench.reports.scene import Scene, load_scene
+from mhbench.reports.suite_page import write_suite_page
 from mhbench.reports.tracks import RunTracks, analyse_run
 
-__all__ = ["MARKER", "MAX_COMPARED", "build_site", "write_run_report"]
+__all__ = [
+    "MARKER",
+    "MAX_COMPARED",
+    "build_site",
+    "is_suite_folder",
+    "write_run_report",
+    "write_suite_report",
+]
 
 MARKER = ".mhbench-report"
 MAX_COMPARED = 8
@@ -86,17 +95,27 @@ def _copy_static(root: Path) -> None:
             (static / item.name).write_bytes(item.read_bytes())
 
 
-def build_site(results_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
+def build_site(
+    results_dirs: Sequence[str | Path],
+    out_dir: str | Path,
+    suites: Sequence[str | Path] = (),
+) -> Path:
     """Build the report site of every run under ``results_dirs`` into ``out_dir``.
 
     Each of ``results_dirs`` is a run folder (with results.json) or a folder
-    of them (``mhbench eval -o``). Returns the path of ``index.html``.
+    of them (``mhbench eval -o``); each of ``suites`` a suite folder
+    (``mhbench suite -o``), which gets a page ``suite/<name>/index.html`` whose
+    heat map links to the run pages. Returns the path of ``index.html``.
     """
-    if not results_dirs:
+    if not results_dirs and not suites:
         raise UserInputError("no results folders given")
     out = Path(out_dir)
     _check_target(out)
-    entries = _entries(load_runs(list(results_dirs)))
+    suites = [*suites, *(Path(p) for p in results_dirs if is_suite_folder(p))]
+    folders = [Path(p) for p in results_dirs if not is_suite_folder(p)]
+    for s in suites:
+        folders += sorted(p.parent for p in (Path(s) / "runs").glob("*/suite.json"))
+    entries = _entries(load_runs(folders))
     tracks: dict[str, RunTracks | None] = {
         e.page: analyse_run(e.run, e.scene) if e.scene is not None else None for e in entries
     }
@@ -110,6 +129,9 @@ def build_site(results_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
             write_run_page(env, e, tracks[e.page], root, links)
         for a, b in pairs:
             write_compare_page(env, a, b, tracks[a.page], tracks[b.page], root)
+        suite_pages = [
+            (write_suite_page(env, Path(s), entries, root), Path(s).resolve().name) for s in suites
+        ]
         rows = leaderboard_rows([(e.run, e.scenario, e.href) for e in entries])
         write_page(
             env,
@@ -120,9 +142,21 @@ def build_site(results_dirs: Sequence[str | Path], out_dir: str | Path) -> Path:
             rows=rows,
             scenarios=sorted({e.scenario for e in entries}),
             comparisons=[(compare_href(a, b), a, b) for a, b in pairs],
+            suite_pages=suite_pages,
         )
         (root / MARKER).write_text("mhbench report site\n", encoding="utf-8")
     return out / "index.html"
+
+
+def is_suite_folder(path: str | Path) -> bool:
+    """Whether ``path`` is a suite folder (``mhbench suite -o``: ``runs/*/suite.json``)."""
+    return any((Path(path) / "runs").glob("*/suite.json"))
+
+
+def write_suite_report(suite_dir: str | Path) -> Path:
+    """The report of a suite folder into ``SUITE/report``: every run's page, the suite page.
+    Returns the path of ``index.html``."""
+    return build_site([], Path(suite_dir) / "report", suites=[suite_dir])
 
 
 def write_run_report(results_dir: str | Path, site_dir: str | Path | None = None) -> Path:

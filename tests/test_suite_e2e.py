@@ -35,3 +35,12 @@ def test_suite_generates_once_runs_and_ranks(tmp_path: Path) -> None:
     assert [k[1] for k, _ in tables] == ["initial", "oracle"]  # one table per protocol
     md = (tmp_path / "leaderboard.md").read_text()
     assert "## suite tiny, protocol oracle, full renders" in md
+
+    from mhbench.reports import write_suite_report
+
+    index = write_suite_report(tmp_path)
+    [page] = (index.parent / "suite").glob("*/index.html")
+    html = page.read_text()
+    assert "Suite tiny, protocol oracle, full renders" in html and "protocol initial" in html
+    assert html.count('href="../../runs/') == 2  # each heat-map cell opens its run's page
+    assert "suite/" in index.read_text()
