@@ -261,6 +261,16 @@ def test_seal_refuses_what_it_must_not_do(
         seal_dataset(source, public, tmp_path / "t2")
     with pytest.raises(UserInputError, match="inside the source dataset"):
         seal_dataset(source, tmp_path / "p3", source / "truth")
+    from mhbench.dataset.manifest import load_manifest
+
+    write_dataset(tmp_path / "old")  # a format 1.0 dataset does not name its initial plate
+    old = load_manifest(tmp_path / "old" / "manifest.json")
+    (tmp_path / "old" / "manifest.json").write_bytes(
+        manifest_bytes(old.model_copy(update={"format_version": "1.0", "initial_plate": None}))
+    )
+    assert verify_dataset(tmp_path / "old").ok
+    with pytest.raises(UserInputError, match="initial_plate"):
+        seal_dataset(tmp_path / "old", tmp_path / "p4", tmp_path / "t4")
     before = files(public)
     again = seal_dataset(source, public, truth, overwrite=True)
     assert files(again.public) == before
@@ -342,3 +352,20 @@ def test_eval_with_truth_scores_like_the_unsealed_dataset(
     bound = pd.read_csv(tmp_path / "bound" / "summary.csv").drop(columns="run")
     pd.testing.assert_frame_equal(plain, bound, check_exact=True)
     assert main([*base, str(public), "-o", str(tmp_path / "none")]) == 2  # sealed, no bundle
+
+
+def test_truth_json_is_checked_field_by_field(sealed: tuple[Path, Path]) -> None:
+    public, truth = sealed
+    path = truth / TRUTH_FILE
+    record = json.loads(path.read_text())
+    for change, expected in (
+        ({"version": 2}, "truth bundle version 2 is not supported"),
+        ({"n_frames": "3"}, "n_frames"),
+        ({"notes": "x"}, "notes: Extra inputs are not permitted"),
+    ):
+        path.write_text(json.dumps({**record, **change}))
+        with pytest.raises(UserInputError, match=expected):
+            open_truth(truth, public)
+    path.write_text(json.dumps({**record, "n_frames": 4}))
+    with pytest.raises(UserInputError, match="n_frames 4 differs from the dataset's 3"):
+        open_truth(truth, public)

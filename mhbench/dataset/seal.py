@@ -52,8 +52,8 @@ __all__ = ["WITHHELD", "SealResult", "public_scenario_yaml", "seal_dataset", "se
 #: Top-level scenario fields withheld from the public dataset, and the value they get there.
 WITHHELD: dict[str, Any] = {"description": "", "seed": 0, "humans": []}
 _DROPPED = ("sweep", "extends")  # never in a resolved scenario; dropped should one be there
-_PUBLIC_DIRS = (FRAMES_DIR, BACKGROUND_DIR)
-_TRUTH_DIRS = (GROUND_TRUTH_DIR, EXTRAS_DIR)
+_PUBLIC_DIRS = (f"{FRAMES_DIR}/", f"{BACKGROUND_DIR}/")
+_TRUTH_DIRS = (f"{GROUND_TRUTH_DIR}/", f"{EXTRAS_DIR}/")
 
 
 @dataclass(frozen=True)
@@ -119,6 +119,11 @@ def seal_dataset(
         raise UserInputError(f"cannot seal {src}, it is not a valid dataset:\n{report}")
     public_files = [r for r in manifest.files if r == CALIBRATION or r.startswith(_PUBLIC_DIRS)]
     truth_files = [r for r in manifest.files if r == SCENARIO or r.startswith(_TRUTH_DIRS)]
+    if manifest.initial_plate is None and any(r.startswith(BACKGROUND_DIR) for r in public_files):
+        raise UserInputError(
+            f"cannot seal {src}: its manifest (format {manifest.format_version}) does not name "
+            "the plate of frame 0's light (initial_plate); generate it again with this mhbench"
+        )
 
     staged = pub.with_name(f".{pub.name}.sealing-{secrets.token_hex(4)}")
     bundle = AtomicDirectory(tru, overwrite=True)  # existing targets were checked above

@@ -98,7 +98,8 @@ def load_truth_manifest(path: str | os.PathLike[str]) -> TruthManifest:
     """Read and validate a bundle's ``truth.json``; :class:`UserInputError` says what is wrong."""
     p = Path(path)
     try:
-        raw: Any = json.loads(p.read_text(encoding="utf-8"))
+        text = p.read_text(encoding="utf-8")
+        raw: Any = json.loads(text)
     except FileNotFoundError:
         raise UserInputError(f"{p.parent} is not a truth bundle: no {TRUTH_FILE}") from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
@@ -109,7 +110,7 @@ def load_truth_manifest(path: str | os.PathLike[str]) -> TruthManifest:
             f"this mhbench reads version {TRUTH_VERSION}"
         )
     try:
-        return TruthManifest.model_validate(raw)
+        return TruthManifest.model_validate_json(text, strict=True)
     except ValidationError as e:
         lines = [
             f"{'.'.join(str(x) for x in err['loc']) or '(top level)'}: {err['msg']}"
