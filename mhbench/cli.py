@@ -357,8 +357,9 @@ def suite(
         str | None, typer.Option(help="Out-of-process tracker: 'CMD {dataset} {output}'.")
     ] = None,
     protocol: Annotated[
-        str, typer.Option(help="What the tracker may see: initial or all-plates.")
-    ] = "initial",
+        str | None,
+        typer.Option(help="What the tracker may see: initial (default) or all-plates."),
+    ] = None,
     quick: Annotated[bool, typer.Option(help="Render with the quick preset (320x240).")] = False,
     data: Annotated[
         Path | None, typer.Option(help="Dataset cache folder (default OUTPUT/datasets).")
@@ -392,7 +393,7 @@ def suite(
         tracker=tracker,
         params=_params(param),
         tracker_cmd=tracker_cmd,
-        protocol=protocol,
+        protocol=_eval_protocol(tracker, protocol),
         quick=quick,
         data_dir=data,
         workers=workers,

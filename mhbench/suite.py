@@ -248,8 +248,16 @@ def run_suite(
     (the leaderboard says how many); the others still run.
     """
     from mhbench.evaluate import evaluate_run
+    from mhbench.protocol import check_protocol
+    from mhbench.registry import load_tracker
 
+    if (tracker is None) == (tracker_cmd is None):
+        raise UserInputError("give exactly one of a tracker name and a tracker command")
     params = dict(params or {})
+    if tracker is not None:  # refuse unknown trackers, parameters, protocols before rendering
+        check_protocol(protocol, type(load_tracker(tracker, **params)), tracker)
+    else:
+        check_protocol(protocol, None, "tracker-cmd")
     name = tracker if tracker is not None else "tracker-cmd"
     label = configuration_label(name, params) if tracker_cmd is None else f"cmd[{tracker_cmd}]"
     data = data_dir if data_dir is not None else out_dir / "datasets"

@@ -106,3 +106,18 @@ def test_rank_by_must_be_a_leaderboard_metric(tmp_path: Path) -> None:
         leaderboard_tables(tmp_path, "MOTP")
     [(_, table)] = leaderboard_tables(tmp_path, "IDSW")
     assert table.iloc[0]["IDSW"] == 1.0
+
+
+def test_bad_configuration_is_refused_before_any_rendering(tmp_path: Path) -> None:
+    from mhbench.suite import run_suite
+
+    suite = get_suite("test")
+    with pytest.raises(UserInputError, match="no tracker named 'nope'"):
+        run_suite(suite, tmp_path, tracker="nope")
+    with pytest.raises(UserInputError, match="unknown parameter"):
+        run_suite(suite, tmp_path, tracker="reference", params={"sigma": 1})
+    with pytest.raises(UserInputError, match="only the built-in oracle"):
+        run_suite(suite, tmp_path, tracker="reference", protocol="oracle")
+    with pytest.raises(UserInputError, match="exactly one"):
+        run_suite(suite, tmp_path)
+    assert not any(tmp_path.iterdir())  # nothing rendered, nothing written
