@@ -27,8 +27,11 @@ if TYPE_CHECKING:
     from mhbench.harness import RunResult
 
 __all__ = [
+    "RESULT_FILES",
+    "RunOutcome",
     "Score",
     "combined_summary",
+    "evaluate_run",
     "run_tracker_command",
     "score_predictions",
     "summary_row",
@@ -161,11 +164,20 @@ def score_predictions(
     )
 
 
-def summary_row(name: str, score: Score, run: RunResult | None = None) -> dict[str, Any]:
-    """One row of summary.csv: the run's name, the headline numbers and, when the run was
-    made here, frames per second and real-time factor of ``step`` (NaN otherwise)."""
+def summary_row(
+    name: str,
+    score: Score,
+    run: RunResult | None = None,
+    protocol: str | None = None,
+    suite: str | None = None,
+) -> dict[str, Any]:
+    """One row of summary.csv: the run's name, its protocol and suite (``run``'s when not
+    given; None: not recorded, no suite), the headline numbers and, when the run was made
+    here, frames per second and real-time factor of ``step`` (NaN otherwise)."""
     return {
         "run": name,
+        "protocol": protocol if protocol is not None else (run.protocol if run else None),
+        "suite": suite if suite is not None else (run.suite if run else None),
         **score.summary(),
         "fps": run.frames_per_second if run else float("nan"),
         "real_time_factor": run.real_time_factor if run else float("nan"),
@@ -206,20 +218,46 @@ def _plain(value: Any) -> Any:
     return value
 
 
-def write_score(score: Score, out_dir: str | Path, name: str, run: RunResult | None = None) -> None:
-    """``results.json`` (every field) and ``summary.csv`` (headline numbers), atomically."""
+def write_score(
+    score: Score,
+    out_dir: str | Path,
+    name: str,
+    run: RunResult | None = None,
+    protocol: str | None = None,
+    suite: str | None = None,
+) -> None:
+    """``results.json`` (every field, with ``protocol`` and ``suite`` beside them) and
+    ``summary.csv`` (headline numbers), atomically. ``protocol``, ``suite``: ``run``'s
+    when not given; None in results.json when not known (predictions made elsewhere)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    blob = json.dumps(_plain(score), indent=1, sort_keys=True, allow_nan=True) + "\n"
+    row = summary_row(name, score, run, protocol, suite)
+    facts = {**_plain(score), "protocol": row["protocol"], "suite": row["suite"]}
+    blob = json.dumps(facts, indent=1, sort_keys=True, allow_nan=True) + "\n"
     atomic_write_bytes(out / "results.json", blob.encode())
-    write_summary([summary_row(name, score, run)], out / "summary.csv")
+    write_summary([row], out / "summary.csv")
 
 
-def write_failure(out_dir: str | Path, tracker: str, dataset: str | Path, message: str) -> None:
-    """``failure.json``: the run of ``tracker`` on ``dataset`` failed with ``message``."""
+def write_failure(
+    out_dir: str | Path,
+    tracker: str,
+    dataset: str | Path,
+    message: str,
+    protocol: str | None = None,
+    suite: str | None = None,
+) -> None:
+    """``failure.json``: the run of ``tracker`` on ``dataset`` under ``protocol`` (in
+    ``suite``) failed with ``message``."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    facts = {"tracker": tracker, "dataset": str(dataset), "status": "failed", "message": message}
+    facts = {
+        "tracker": tracker,
+        "dataset": str(dataset),
+        "protocol": protocol,
+        "suite": suite,
+        "status": "failed",
+        "message": message,
+    }
     atomic_write_bytes(out / "failure.json", (json.dumps(facts, indent=1) + "\n").encode())
 
 
@@ -230,25 +268,141 @@ def write_summary(rows: list[dict[str, Any]], path: str | Path) -> None:
 
 
 def run_tracker_command(
-    command: str, dataset: Path, out_dir: Path, timeout_s: float | None
+    command: str,
+    view: Path,
+    out_dir: Path,
+    timeout_s: float | None,
+    dataset: str | Path | None = None,
 ) -> Path:
-    """Run an out-of-process tracker: ``command`` with ``{dataset}`` and ``{output}``
-    (the predictions.csv it must write) filled in, within ``timeout_s`` seconds (None: no
-    limit). Returns the predictions path."""
-    output = out_dir / "predictions.csv"
+    """Run an out-of-process tracker on a public view (`mhbench.protocol.public_view`):
+    ``command`` with ``{dataset}`` (the view's path) and ``{output}`` (the predictions.csv
+    it must write, in a fresh temporary folder that is also its working folder) filled in,
+    within ``timeout_s`` seconds (None: no limit), in the environment of
+    `mhbench.protocol.tracker_environment` (no variable naming ``dataset``, the folder the
+    view was made from). Copies the predictions to ``out_dir/predictions.csv`` and
+    returns that path."""
+    import tempfile
+
+    from mhbench.protocol import tracker_environment
+
     out_dir.mkdir(parents=True, exist_ok=True)
-    argv = [part.format(dataset=str(dataset), output=str(output)) for part in shlex.split(command)]
+    with tempfile.TemporaryDirectory(prefix="mhbench-work-") as work:
+        output = Path(work) / "predictions.csv"
+        argv = [part.format(dataset=str(view), output=str(output)) for part in shlex.split(command)]
+        env = tracker_environment(dataset if dataset is not None else view, work)
+        try:
+            proc = subprocess.run(
+                argv,
+                capture_output=True,
+                text=True,
+                timeout=timeout_s,
+                check=False,
+                cwd=work,
+                env=env,
+            )
+        except subprocess.TimeoutExpired:
+            raise MhbenchError(
+                f"tracker command timed out after {timeout_s:g} s: {command}"
+            ) from None
+        except OSError as exc:
+            raise MhbenchError(f"tracker command could not start ({exc}): {command}") from None
+        if proc.returncode != 0:
+            tail = (proc.stderr or proc.stdout).strip().splitlines()[-5:]
+            raise MhbenchError(
+                f"tracker command exited with status {proc.returncode}: {command}\n"
+                + "\n".join(tail)
+            )
+        if not output.is_file():
+            raise MhbenchError(f"tracker command wrote nothing at {{output}}: {command}")
+        atomic_write_bytes(out_dir / "predictions.csv", output.read_bytes())
+    return out_dir / "predictions.csv"
+
+
+RESULT_FILES = ("predictions.csv", "run.json", "results.json", "summary.csv", "failure.json")
+"""What `evaluate_run` writes into a run folder (and removes first)."""
+
+
+@dataclass(frozen=True)
+class RunOutcome:
+    """One tracker run on one dataset, scored, or why it failed.
+
+    ``name``: the dataset folder's name; ``run``: the harness's facts (None for a
+    ``--tracker-cmd`` and for most failures); ``row``: the run's summary.csv row
+    (``run``, ``status``, ``protocol``, ``suite``, then the headline numbers, or ``error``).
+    """
+
+    name: str
+    status: Literal["ok", "failed"]
+    score: Score | None
+    run: RunResult | None
+    error: str | None
+    row: dict[str, Any]
+
+
+def evaluate_run(
+    dataset: str | Path,
+    out_dir: str | Path,
+    *,
+    tracker: str | None = None,
+    params: dict[str, Any] | None = None,
+    tracker_cmd: str | None = None,
+    protocol: str = "initial",
+    timeout_s: float = 3600.0,
+    threshold_m: float = 0.5,
+    suite: str | None = None,
+    progress: bool = True,
+    truth: str | Path | None = None,
+) -> RunOutcome:
+    """Run one tracker on ``dataset``'s public view under ``protocol`` and score it, into
+    the run folder ``out_dir`` (predictions.csv, run.json, results.json, summary.csv; or
+    failure.json). Give exactly one of ``tracker`` (a registered name, built with
+    ``params``) and ``tracker_cmd`` (``'CMD {dataset} {output}'``).
+
+    ``timeout_s``: seconds allowed to the tracker (a registered one then runs in a child
+    process); 0 or None: no limit, and a registered tracker runs in this process.
+    ``threshold_m``: matching distance, metres. ``suite``: the suite the run belongs to
+    (recorded; None for a plain eval). ``truth``: a sealed dataset's truth bundle
+    (`score_predictions`). A failing run (tracker, command or scoring) is returned with
+    ``status`` ``"failed"``, not raised; a wrong combination of arguments raises
+    `UserInputError`.
+    """
+    from mhbench.protocol import check_protocol, public_view
+
+    if (tracker is None) == (tracker_cmd is None):
+        raise UserInputError("give exactly one of a tracker name and a tracker command")
+    if timeout_s is not None and timeout_s < 0:
+        raise UserInputError(f"timeout must be >= 0 seconds, got {timeout_s:g}")
+    dataset, out = Path(dataset), Path(out_dir)
+    for stale in RESULT_FILES:
+        (out / stale).unlink(missing_ok=True)
+    run = None
     try:
-        proc = subprocess.run(argv, capture_output=True, text=True, timeout=timeout_s, check=False)
-    except subprocess.TimeoutExpired:
-        raise MhbenchError(f"tracker command timed out after {timeout_s:g} s: {command}") from None
-    except OSError as exc:
-        raise MhbenchError(f"tracker command could not start ({exc}): {command}") from None
-    if proc.returncode != 0:
-        tail = (proc.stderr or proc.stdout).strip().splitlines()[-5:]
-        raise MhbenchError(
-            f"tracker command exited with status {proc.returncode}: {command}\n" + "\n".join(tail)
-        )
-    if not output.is_file():
-        raise MhbenchError(f"tracker command wrote no {output}: {command}")
-    return output
+        if tracker is not None:
+            from mhbench import harness
+            from mhbench.registry import load_tracker
+
+            instance = load_tracker(tracker, **(params or {}))
+            common = {"progress": progress, "protocol": protocol, "suite": suite}
+            if timeout_s:
+                run = harness.run_tracker_isolated(instance, dataset, out, timeout_s, **common)
+            else:
+                run = harness.run_tracker(instance, dataset, out, **common)
+            predictions = out / "predictions.csv"
+        else:
+            check_protocol(protocol, None, "tracker-cmd")
+            with public_view(dataset, protocol) as view:
+                predictions = run_tracker_command(
+                    tracker_cmd, view, out, timeout_s or None, dataset=dataset
+                )
+        score = score_predictions(dataset, predictions, threshold_m, truth=truth)
+    except MhbenchError as exc:
+        write_failure(out, tracker or tracker_cmd or "", dataset, str(exc), protocol, suite)
+        row = {"run": dataset.name, "status": "failed", "protocol": protocol, "suite": suite}
+        return RunOutcome(dataset.name, "failed", None, run, str(exc), {**row, "error": str(exc)})
+    write_score(score, out, tracker or "tracker-cmd", run, protocol, suite)
+    row = {
+        "run": dataset.name,
+        "status": "ok",
+        **summary_row(dataset.name, score, run, protocol, suite),
+    }
+    return RunOutcome(dataset.name, "ok", score, run, None, row)

@@ -1,6 +1,8 @@
 """Run a tracker over a dataset honestly: every frame in order, decoded once, each ``step`` timed.
 
-A prefetch thread decodes the next multi-view frame while the tracker works
+The tracker never sees the dataset folder: it runs on the public view that
+its protocol allows (`mhbench.protocol.public_view`), and ``run.json``
+records the protocol. A prefetch thread decodes the next multi-view frame while the tracker works
 on the current one; only ``step`` is inside the timer. The predictions are
 validated and written atomically as ``predictions.csv``, the run's facts as
 ``run.json``. `run_tracker_isolated` runs the same in a child process with a
@@ -16,9 +18,7 @@ during that step) is collected into ``run.json`` as ``module_seconds``
 from __future__ import annotations
 
 import json
-import multiprocessing
 import queue
-import signal
 import threading
 import time
 from collections.abc import Iterator
@@ -31,9 +31,19 @@ import pandas as pd
 from mhbench.dataset import Dataset, MultiViewFrame, write_predictions
 from mhbench.dataset.atomic import atomic_write_bytes
 from mhbench.errors import MhbenchError
+from mhbench.protocol import DEFAULT_PROTOCOL, check_protocol, public_view
 from mhbench.tracker import SceneInfo, Tracker
+from mhbench.view import PublicView
 
-__all__ = ["RunResult", "TrackerFailed", "run_tracker", "run_tracker_isolated"]
+__all__ = [
+    "RunResult",
+    "Track",
+    "TrackerFailed",
+    "run_tracker",
+    "run_tracker_isolated",
+    "track_view",
+    "tracker_label",
+]
 
 PREFETCH = 2
 """Frames decoded ahead of the tracker."""
@@ -56,6 +66,10 @@ class RunResult:
     step_seconds: tuple[float, ...]
     module_seconds: dict[str, tuple[float, ...]] | None = None
     """Module -> seconds per frame, when the tracker reports ``module_seconds_``."""
+    protocol: str | None = None
+    """What the tracker saw (`mhbench.protocol`); None in a run.json older than protocols."""
+    suite: str | None = None
+    """The suite the run belongs to; None for a plain ``mhbench eval``."""
 
     @classmethod
     def from_json(cls, path: str | Path) -> RunResult:
@@ -73,6 +87,8 @@ class RunResult:
             module_seconds=None
             if modules is None
             else {k: tuple(float(x) for x in v) for k, v in modules.items()},
+            protocol=facts.get("protocol"),
+            suite=facts.get("suite"),
         )
 
     @property
@@ -87,13 +103,13 @@ class RunResult:
         return self.frames_per_second / self.fps
 
 
-def _prefetch(ds: Dataset) -> Iterator[MultiViewFrame]:
+def _prefetch(view: PublicView) -> Iterator[MultiViewFrame]:
     q: queue.Queue = queue.Queue(maxsize=PREFETCH)
     done = object()
 
     def work() -> None:
         try:
-            for frame in ds.multiview_frames():
+            for frame in view.multiview_frames():
                 q.put(frame)
         except BaseException as exc:  # re-raised in the consumer
             q.put(exc)
@@ -106,20 +122,31 @@ def _prefetch(ds: Dataset) -> Iterator[MultiViewFrame]:
         yield item
 
 
-def run_tracker(
-    tracker: Tracker, dataset: str | Path, out_dir: str | Path, progress: bool = False
-) -> RunResult:
-    """Run ``tracker`` over every frame of ``dataset``; write predictions.csv and run.json.
-    ``progress``: show a progress bar on a terminal's stderr (frames, frames per second)."""
-    import hashlib
+@dataclass(frozen=True)
+class Track:
+    """What a tracker made of a public view: ``predictions`` (frame, target_id, x, y, z
+    [, confidence]; metres, world frame), ``step_seconds`` (n_frames,) wall time of each
+    ``step``, the modules' seconds per frame when it reports them, its parameters."""
 
-    ds = Dataset.open(dataset)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    _remove_run_files(out)  # a failed run must not leave an older run's files behind
-    label = getattr(type(tracker), "name", type(tracker).__name__)
+    predictions: pd.DataFrame
+    step_seconds: tuple[float, ...]
+    module_seconds: dict[str, tuple[float, ...]] | None
+    params: dict
+
+
+def tracker_label(tracker: Tracker) -> str:
+    """The tracker's registry name (its class name when it has none)."""
+    return getattr(type(tracker), "name", type(tracker).__name__)
+
+
+def track_view(tracker: Tracker, view: str | Path, progress: bool = False) -> Track:
+    """Run ``tracker`` over every frame of the public view at ``view`` (`mhbench.view`):
+    ``reset`` with its `SceneInfo`, then ``step`` on each frame in order, each timed.
+    Raises `TrackerFailed` naming the tracker, the exception and the frame."""
+    pv = PublicView.open(view)
+    label = tracker_label(tracker)
     try:
-        tracker.reset(SceneInfo.from_dataset(ds.root))
+        tracker.reset(SceneInfo.from_public_view(pv.root))
     except Exception as exc:
         raise TrackerFailed(
             f"tracker {label!r} raised {type(exc).__name__}: {exc} (in reset)"
@@ -127,7 +154,7 @@ def run_tracker(
     rows: list[tuple[int, int, float, float, float, float]] = []
     seconds: list[float] = []
     modules: dict[str, list[float]] = {}
-    for frame in _with_progress(_prefetch(ds), ds.n_frames, label, progress):
+    for frame in _with_progress(_prefetch(pv), pv.n_frames, label, progress):
         t0 = time.perf_counter()
         try:
             targets = tracker.step(frame)
@@ -156,19 +183,47 @@ def run_tracker(
     df = pd.DataFrame(rows, columns=["frame", "target_id", "x", "y", "z", "confidence"])
     if df["confidence"].isna().all():
         df = df.drop(columns="confidence")
-    write_predictions(df, out / "predictions.csv")
+    return Track(
+        predictions=df,
+        step_seconds=tuple(seconds),
+        module_seconds={k: tuple(v) for k, v in modules.items()} if modules else None,
+        params=tracker.get_params(),
+    )
+
+
+def _start(
+    tracker: Tracker, dataset: str | Path, out_dir: str | Path, protocol: str
+) -> tuple[Dataset, Path]:
+    """Open the dataset, check the protocol admits the tracker, empty the run folder."""
+    ds = Dataset.open(dataset)
+    check_protocol(protocol, type(tracker), tracker_label(tracker))
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    _remove_run_files(out)  # a failed run must not leave an older run's files behind
+    return ds, out
+
+
+def _finish(
+    ds: Dataset, out: Path, label: str, track: Track, protocol: str, suite: str | None
+) -> RunResult:
+    """Write predictions.csv and run.json of ``track`` into ``out``."""
+    import hashlib
+
+    from mhbench import __version__
+
+    write_predictions(track.predictions, out / "predictions.csv")
     result = RunResult(
         tracker=label,
-        params=tracker.get_params(),
+        params=track.params,
         dataset=str(ds.root),
         manifest_sha256=hashlib.sha256((ds.root / "manifest.json").read_bytes()).hexdigest(),
         n_frames=ds.n_frames,
         fps=ds.fps,
-        step_seconds=tuple(seconds),
-        module_seconds={k: tuple(v) for k, v in modules.items()} if modules else None,
+        step_seconds=track.step_seconds,
+        module_seconds=track.module_seconds,
+        protocol=protocol,
+        suite=suite,
     )
-    from mhbench import __version__
-
     facts = {
         **asdict(result),
         "mhbench_version": __version__,
@@ -177,6 +232,25 @@ def run_tracker(
     }
     atomic_write_bytes(out / "run.json", (json.dumps(facts, indent=1, default=str) + "\n").encode())
     return result
+
+
+def run_tracker(
+    tracker: Tracker,
+    dataset: str | Path,
+    out_dir: str | Path,
+    progress: bool = False,
+    protocol: str = DEFAULT_PROTOCOL,
+    suite: str | None = None,
+) -> RunResult:
+    """Run ``tracker`` in this process over every frame of the public view of ``dataset``
+    under ``protocol`` (`mhbench.protocol`); write predictions.csv and run.json (which
+    records the protocol and ``suite``). ``progress``: show a progress bar on a terminal's
+    stderr. In this process the tracker shares mhbench's working folder, environment and
+    memory; `run_tracker_isolated` gives it nothing but the view."""
+    ds, out = _start(tracker, dataset, out_dir, protocol)
+    with public_view(ds.root, protocol) as view:
+        track = track_view(tracker, view, progress)
+    return _finish(ds, out, tracker_label(tracker), track, protocol, suite)
 
 
 RUN_FILES = ("predictions.csv", "run.json")
@@ -210,63 +284,27 @@ def _with_progress(
             bar.advance(task)
 
 
-def _child(tracker: Tracker, dataset: str, out_dir: str, conn, progress: bool) -> None:
-    try:
-        run_tracker(tracker, dataset, out_dir, progress)
-    except BaseException as exc:  # reported to the parent, which raises it there
-        message = str(exc) if isinstance(exc, MhbenchError) else f"{type(exc).__name__}: {exc}"
-        conn.send((type(exc).__name__, message))
-    else:
-        conn.send(None)
-    finally:
-        conn.close()
-
-
 def run_tracker_isolated(
     tracker: Tracker,
     dataset: str | Path,
     out_dir: str | Path,
     timeout_s: float,
     progress: bool = False,
+    protocol: str = DEFAULT_PROTOCOL,
+    suite: str | None = None,
 ) -> RunResult:
-    """`run_tracker` in a child process (``spawn``) allowed ``timeout_s`` seconds in all.
+    """`run_tracker` in a child process allowed ``timeout_s`` seconds in all, which knows
+    nothing but the public view (`mhbench.isolation`: no path into the dataset in its
+    arguments, working folder or environment).
 
     ``tracker`` must pickle (a freshly built tracker does: it holds only its
     parameters). Raises `TrackerFailed` when the tracker raises, runs past the
     limit (the child is killed) or its process dies; nothing is left in
     ``out_dir`` from the failed run.
     """
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    label = getattr(type(tracker), "name", type(tracker).__name__)
-    ctx = multiprocessing.get_context("spawn")
-    receive, send = ctx.Pipe(duplex=False)
-    child = ctx.Process(
-        target=_child,
-        args=(tracker, str(dataset), str(out), send, progress),
-        name=f"tracker-{label}",
-    )
-    child.start()
-    send.close()
-    child.join(timeout_s)
-    if child.is_alive():
-        child.kill()
-        child.join()
-        _remove_run_files(out)
-        raise TrackerFailed(f"tracker {label!r} timed out after {timeout_s:g} s (killed)")
-    try:
-        report = receive.recv() if receive.poll() else None
-    except EOFError:  # the child died before it could say anything
-        report = None
-    if report is not None:
-        raise TrackerFailed(report[1])
-    if child.exitcode != 0:
-        _remove_run_files(out)
-        code = child.exitcode or 0
-        how = (
-            f"was killed by {signal.Signals(-code).name}"
-            if code < 0
-            else f"exited with status {code}"
-        )
-        raise TrackerFailed(f"tracker {label!r} process {how}")
-    return RunResult.from_json(out / "run.json")
+    from mhbench.isolation import track_in_child
+
+    ds, out = _start(tracker, dataset, out_dir, protocol)
+    with public_view(ds.root, protocol) as view:
+        track = track_in_child(tracker, view, ds.root, timeout_s, progress)
+    return _finish(ds, out, tracker_label(tracker), track, protocol, suite)

@@ -12,6 +12,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 
 import numpy as np
+import pandas as pd
 
 from mhbench.camera import Camera
 from mhbench.tracker import MultiViewFrame, SceneInfo, TrackedTarget, Tracker
@@ -20,9 +21,13 @@ __all__ = ["check_tracker", "empty_scene"]
 
 
 def empty_scene(
-    n_frames: int = 4, width: int = 64, height: int = 48
+    n_frames: int = 4, width: int = 64, height: int = 48, protocol: str = "initial"
 ) -> tuple[SceneInfo, list[MultiViewFrame]]:
-    """Two cameras looking at an empty 4 x 4 m floor, and black frames of it."""
+    """Two cameras looking at an empty 4 x 4 m floor, and black frames of it, as seen under
+    ``protocol`` (one plate, ``good``; an empty trajectories table where the protocol
+    hands out ground truth)."""
+    from mhbench.protocol import get_protocol
+
     K = np.array([[50.0, 0.0, (width - 1) / 2], [0.0, 50.0, (height - 1) / 2], [0.0, 0.0, 1.0]])
     cams = tuple(
         Camera.look_at(pos, (0.0, 0.0, 0.9), K=K, width=width, height=height, name=f"cam{i}")
@@ -34,9 +39,17 @@ def empty_scene(
         fps=15.0,
         tracking_area=((-2.0, -2.0), (2.0, -2.0), (2.0, 2.0), (-2.0, 2.0)),
         backgrounds={c.name: {"good": black} for c in cams},
+        protocol=protocol,
+        trajectories=_no_targets() if get_protocol(protocol).truth_files else None,
     )
     frames = [MultiViewFrame(i, i / 15.0, {c.name: black for c in cams}) for i in range(n_frames)]
     return scene, frames
+
+
+def _no_targets() -> pd.DataFrame:
+    from mhbench.dataset import TRAJECTORIES
+
+    return pd.DataFrame(columns=list(TRAJECTORIES.column_names))
 
 
 def _run(
@@ -55,7 +68,8 @@ def check_tracker(
 
     ``factory()`` makes a fresh tracker with fixed parameters (seed
     included). ``scene`` and ``frames`` (with targets in them) default to
-    `empty_scene`. Checks: ``get_params()`` round-trips through the
+    `empty_scene` under the tracker's own protocol (`mhbench.protocol.default_protocol`).
+    Checks: ``get_params()`` round-trips through the
     constructor; ``step`` returns `TrackedTarget`\\ s with int ids >= 0 and
     finite positions; empty (black) frames give ``[]``; a second ``reset``
     gives the same outputs as the first (reset is idempotent); two fresh
@@ -68,7 +82,9 @@ def check_tracker(
     clone = type(tracker)(**params)
     assert clone.get_params() == params, f"{name}: get_params() does not round-trip: {params}"
 
-    empty, black = empty_scene()
+    from mhbench.protocol import default_protocol
+
+    empty, black = empty_scene(protocol=default_protocol(type(tracker)))
     outputs = _run(factory(), empty, black)
     assert all(out == [] for out in outputs), f"{name}: empty frames must give [], got {outputs}"
 

@@ -13,12 +13,15 @@ import abc
 import inspect
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, ClassVar, Self
+from typing import TYPE_CHECKING, Any, ClassVar, Self
 
 import numpy as np
 
 from mhbench.camera import Camera
 from mhbench.dataset.frames import MultiViewFrame
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = ["MultiViewFrame", "SceneInfo", "TrackedTarget", "Tracker"]
 
@@ -40,45 +43,48 @@ class TrackedTarget:
 
 @dataclass(frozen=True)
 class SceneInfo:
-    """What a tracker may know before the first frame.
+    """What a tracker may know before the first frame: the public view's facts.
 
     ``cameras``: calibration, in the order of `MultiViewFrame.images`;
     ``fps``: frames per second; ``tracking_area``: floor polygon (x, y),
     metres; ``backgrounds``: camera -> lighting state -> (H, W, 3) uint8 BGR
-    empty-scene plate, when the dataset has them; ``dataset_root``: the
-    dataset folder (only baselines that check the metrics, such as
-    ``oracle``, read its ground truth).
+    empty-scene plate, only the plates the protocol gives (under ``initial``
+    those of frame 0's light); ``protocol``: the name of the protocol
+    (`mhbench.protocol.PROTOCOLS`); ``trajectories``: the ground-truth
+    trajectories table, only under the ``oracle`` protocol (None otherwise).
+    It holds no path: nothing leads from it into the dataset.
     """
 
     cameras: tuple[Camera, ...]
     fps: float
     tracking_area: tuple[tuple[float, float], ...]
     backgrounds: dict[str, dict[str, np.ndarray]] = field(default_factory=dict)
-    dataset_root: Path | None = None
+    protocol: str = "initial"
+    trajectories: pd.DataFrame | None = field(default=None, compare=False, repr=False)
 
     @classmethod
-    def from_dataset(cls, root: str | Path) -> SceneInfo:
-        """The scene of a dataset folder (calibration, fps, tracking area, plates)."""
-        import yaml
+    def from_public_view(cls, path: str | Path) -> SceneInfo:
+        """The scene of a public view folder (`mhbench.view`)."""
+        from mhbench.view import PublicView
 
-        from mhbench.dataset import Dataset
-
-        ds = Dataset.open(root)
-        scenario = yaml.safe_load((ds.root / "scenario.yaml").read_text(encoding="utf-8"))
-        polygon = scenario.get("tracking_area", {}).get("polygon", [])
-        plates = {
-            cam.name: {
-                state: ds.background(cam.name, state) for state in ds.background_states(cam.name)
-            }
-            for cam in ds.cameras
-        }
+        view = PublicView.open(path)
         return cls(
-            cameras=tuple(ds.cameras),
-            fps=ds.fps,
-            tracking_area=tuple((float(x), float(y)) for x, y in polygon),
-            backgrounds={k: v for k, v in plates.items() if v},
-            dataset_root=ds.root,
+            cameras=view.cameras,
+            fps=view.fps,
+            tracking_area=view.tracking_area,
+            backgrounds=view.backgrounds(),
+            protocol=view.protocol,
+            trajectories=view.trajectories(),
         )
+
+    @classmethod
+    def from_dataset(cls, root: str | Path, protocol: str = "initial") -> SceneInfo:
+        """The scene a tracker gets from the dataset at ``root`` under ``protocol``: read
+        from a public view built for it (`mhbench.protocol.public_view`), by the same rules."""
+        from mhbench.protocol import public_view
+
+        with public_view(root, protocol) as view:
+            return cls.from_public_view(view)
 
 
 class Tracker(abc.ABC):

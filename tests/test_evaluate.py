@@ -25,7 +25,7 @@ def test_oracle_scores_perfectly(
     dataset: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     assert main(["eval", str(dataset), "--tracker", "oracle", "-o", str(tmp_path / "res")]) == 0
-    assert "ds: MOTA 1.000, IDF1 1.000, HOTA 1.000" in capsys.readouterr().out
+    assert "ds [oracle, oracle]: MOTA 1.000, IDF1 1.000, HOTA 1.000" in capsys.readouterr().out
     results = json.loads((tmp_path / "res" / "ds" / "results.json").read_text())
     assert results["clear"]["idsw"] == 0 and results["clear"]["mota"] == 1.0
     assert results["axis_errors"]["overall"]["x"]["rmse"] == 0.0
@@ -51,16 +51,19 @@ def test_noise_parameters_move_the_scores(dataset: Path, tmp_path: Path) -> None
 
 def test_out_of_process_tracker(dataset: Path, tmp_path: Path) -> None:
     script = tmp_path / "tracker.py"
-    script.write_text(
-        "import sys, pandas as pd\n"
-        "ds, out = sys.argv[1], sys.argv[2]\n"
-        "t = pd.read_csv(ds + '/ground_truth/trajectories.csv')\n"
-        "t[['frame', 'target_id', 'x', 'y', 'z']].to_csv(out, index=False)\n",
+    script.write_text(  # one target at (1, 0) in every frame the view's scene.json counts
+        "import json, sys\n"
+        "view, out = sys.argv[1], sys.argv[2]\n"
+        "scene = json.load(open(view + '/scene.json'))\n"
+        "rows = [f'{f},1,1.0,0.0,0.9' for f in range(scene['n_frames'])]\n"
+        "open(out, 'w').write('frame,target_id,x,y,z\\n' + '\\n'.join(rows) + '\\n')\n",
         encoding="utf-8",
     )
     cmd = f"{sys.executable} {script} {{dataset}} {{output}}"
     assert main(["eval", str(dataset), "--tracker-cmd", cmd, "-o", str(tmp_path / "res")]) == 0
-    assert (tmp_path / "res" / "ds" / "results.json").is_file()
+    results = json.loads((tmp_path / "res" / "ds" / "results.json").read_text())
+    assert results["protocol"] == "initial" and results["suite"] is None
+    assert results["clear"]["tp"] == 3  # target 1 is at (1, 0) in the tiny dataset's frame 0..2
 
 
 def test_failing_tracker_command_is_reported(

@@ -33,7 +33,7 @@ class _Recorder(Tracker):
 
 def test_oracle_run_reproduces_the_ground_truth(tmp_path: Path) -> None:
     write_dataset(tmp_path / "ds")
-    result = run_tracker(OracleTracker(), tmp_path / "ds", tmp_path / "run")
+    result = run_tracker(OracleTracker(), tmp_path / "ds", tmp_path / "run", protocol="oracle")
     pred = read_predictions(tmp_path / "run" / "predictions.csv")
     traj = Dataset.open(tmp_path / "ds").trajectories()
     assert pred[["frame", "target_id", "x", "y", "z"]].equals(
@@ -43,6 +43,7 @@ def test_oracle_run_reproduces_the_ground_truth(tmp_path: Path) -> None:
     assert result.n_frames == N_FRAMES and len(result.step_seconds) == N_FRAMES
     facts = json.loads((tmp_path / "run" / "run.json").read_text())
     assert facts["tracker"] == "oracle" and facts["params"]["noise_m"] == 0.0
+    assert facts["protocol"] == "oracle" and facts["suite"] is None
     assert len(facts["manifest_sha256"]) == 64 and facts["frames_per_second"] > 0
     assert facts["real_time_factor"] == pytest.approx(facts["frames_per_second"] / 10.0)
 
@@ -65,10 +66,18 @@ def test_a_failing_tracker_leaves_no_predictions(tmp_path: Path) -> None:
 
 def test_isolated_run_equals_the_in_process_run(tmp_path: Path) -> None:
     write_dataset(tmp_path / "ds")
-    here = run_tracker(OracleTracker(noise_m=0.1, seed=3), tmp_path / "ds", tmp_path / "a")
-    there = run_tracker_isolated(
-        OracleTracker(noise_m=0.1, seed=3), tmp_path / "ds", tmp_path / "b", timeout_s=120
+    here = run_tracker(
+        OracleTracker(noise_m=0.1, seed=3), tmp_path / "ds", tmp_path / "a", protocol="oracle"
     )
+    there = run_tracker_isolated(
+        OracleTracker(noise_m=0.1, seed=3),
+        tmp_path / "ds",
+        tmp_path / "b",
+        timeout_s=120,
+        protocol="oracle",
+        suite="dev",
+    )
+    assert there.protocol == "oracle" and there.suite == "dev"
     assert there.n_frames == here.n_frames and there.params == here.params
     a = (tmp_path / "a" / "predictions.csv").read_bytes()
     assert a == (tmp_path / "b" / "predictions.csv").read_bytes()

@@ -23,7 +23,7 @@ def dataset(tmp_path: Path) -> Path:
 
 def _run(tracker: OracleTracker, root: Path) -> list[list]:
     ds = Dataset.open(root)
-    tracker.reset(SceneInfo.from_dataset(root))
+    tracker.reset(SceneInfo.from_dataset(root, "oracle"))
     return [tracker.step(f) for f in ds.multiview_frames()]
 
 
@@ -35,7 +35,7 @@ def test_oracle_is_registered_like_any_plugin() -> None:
 
 def test_oracle_passes_the_conformance_kit(dataset: Path) -> None:
     ds = Dataset.open(dataset)
-    scene = SceneInfo.from_dataset(dataset)
+    scene = SceneInfo.from_dataset(dataset, "oracle")
     frames = list(ds.multiview_frames())
     check_tracker(
         lambda: OracleTracker(noise_m=0.05, dropout=0.2, swap_rate=0.3, seed=4), scene, frames
@@ -66,4 +66,4 @@ def test_each_error_kind_does_what_it_says(dataset: Path) -> None:
     first = {t.target_id: (t.x, t.y) for t in swapped[0]}
     assert first[1] == truth[(0, 2)][:2] and first[2] == truth[(0, 1)][:2]  # ids exchanged
     with pytest.raises(ValueError, match="dropout, swap_rate in"):
-        OracleTracker(dropout=1.5).reset(SceneInfo.from_dataset(dataset))
+        OracleTracker(dropout=1.5).reset(SceneInfo.from_dataset(dataset, "oracle"))

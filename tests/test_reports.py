@@ -57,7 +57,7 @@ def make_dataset(root: Path, scenario_name: str = "tiny") -> Path:
 
 def make_run(dataset: Path, out: Path, **params: float) -> Path:
     """An oracle run on ``dataset`` into the run folder ``out``, scored as ``mhbench eval`` does."""
-    result = run_tracker(OracleTracker(**params), dataset, out)
+    result = run_tracker(OracleTracker(**params), dataset, out, protocol="oracle")
     write_score(score_predictions(dataset, out / "predictions.csv"), out, "oracle", result)
     return out
 

@@ -171,6 +171,9 @@ def test_scene_info_from_a_dataset(tmp_path: Path) -> None:
     write_dataset(tmp_path / "ds")
     scene = SceneInfo.from_dataset(tmp_path / "ds")
     assert [c.name for c in scene.cameras] == ["cam0", "cam1"]
-    assert scene.fps == 10.0
-    assert sorted(scene.backgrounds["cam0"]) == ["off", "on"]
-    assert scene.backgrounds["cam1"]["off"].shape == (24, 32, 3)
+    assert scene.fps == 10.0 and scene.protocol == "initial"
+    assert sorted(scene.backgrounds["cam0"]) == ["on"]  # frame 0's light only
+    every = SceneInfo.from_dataset(tmp_path / "ds", "all-plates")
+    assert sorted(every.backgrounds["cam0"]) == ["off", "on"]
+    assert every.backgrounds["cam1"]["off"].shape == (24, 32, 3)
+    assert every.protocol == "all-plates" and every.trajectories is None

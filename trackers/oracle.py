@@ -1,6 +1,8 @@
 """``oracle``: the ground truth, perturbed on purpose. A check of the metrics, never a tracker.
 
-It reads the dataset's ``trajectories.csv`` and reports every target with
+It reads ``ground_truth/trajectories.csv`` from its public view, which
+carries it only under the ``oracle`` protocol (`mhbench.protocol`; it
+refuses any other), and reports every target with
 Gaussian position noise, random dropouts and random identity swaps, so that
 a metric's response to each kind of error can be seen in isolation (noise
 moves MOTP and the per-axis errors, dropouts move misses and MOTA, swaps
@@ -11,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from mhbench.errors import UserInputError
 from mhbench.tracker import MultiViewFrame, SceneInfo, TrackedTarget, Tracker
 
 __all__ = ["OracleTracker"]
@@ -23,7 +26,8 @@ class OracleTracker(Tracker):
     to x, y and z, metres; ``dropout``: probability that a target is left out
     of a frame; ``swap_rate``: probability per frame that the reported ids of
     two present targets are exchanged (from then on); ``seed``: seed of all
-    three. Without a dataset (``scene.dataset_root`` None) it reports nothing.
+    three. ``reset`` raises `UserInputError` unless ``scene.protocol`` is
+    ``oracle`` (the only protocol whose view carries the ground truth).
     """
 
     name = "oracle"
@@ -42,14 +46,16 @@ class OracleTracker(Tracker):
                 f"oracle: expected noise_m >= 0 and dropout, swap_rate in [0, 1], got "
                 f"{self.noise_m}, {self.dropout}, {self.swap_rate}"
             )
+        traj = scene.trajectories
+        if scene.protocol != "oracle" or traj is None:
+            raise UserInputError(
+                f"oracle: it reads the ground truth, which only the oracle protocol hands "
+                f"out (mhbench eval --protocol oracle); this scene's protocol is "
+                f"{scene.protocol!r}"
+            )
         self.rng_ = np.random.default_rng(self.seed)
         self.by_frame_: dict[int, np.ndarray] = {}
         self.ids_: dict[int, int] = {}
-        if scene.dataset_root is None:
-            return
-        from mhbench.dataset import Dataset
-
-        traj = Dataset.open(scene.dataset_root).trajectories()
         for frame, group in traj.groupby("frame", sort=True):
             self.by_frame_[int(frame)] = group[["target_id", "x", "y", "z"]].to_numpy()
 
