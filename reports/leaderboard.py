@@ -1,5 +1,9 @@
 """The index's leaderboard: one row per run (tracker x scenario), one column per headline metric.
 
+Runs of different protocols (`mhbench.protocol`: what the tracker saw) are
+never ranked together: `protocol_groups` splits the rows into one table per
+protocol, in the registry's order, runs that record none last.
+
 Each value comes from ``results.json`` when it has it, else from
 ``summary.csv`` or ``run.json``; a value that no file holds is None (shown
 as a dash and sorted last). Occlusion recovery is the median time to the same
@@ -18,7 +22,20 @@ from typing import Any
 from mhbench.errors import UserInputError
 from mhbench.reports.runs import RESULTS, Run
 
-__all__ = ["COLUMNS", "Column", "Row", "format_value", "leaderboard_rows", "params_text"]
+__all__ = [
+    "COLUMNS",
+    "NOT_RECORDED",
+    "Column",
+    "ProtocolGroup",
+    "Row",
+    "format_value",
+    "leaderboard_rows",
+    "params_text",
+    "protocol_groups",
+]
+
+NOT_RECORDED = "not recorded"
+"""The protocol column of a run whose files name none (made before protocols existed)."""
 
 
 @dataclass(frozen=True)
@@ -144,13 +161,62 @@ COLUMNS: tuple[Column, ...] = (
 
 @dataclass(frozen=True)
 class Row:
-    """One leaderboard row; ``values`` in the order of ``COLUMNS``."""
+    """One leaderboard row; ``values`` in the order of ``COLUMNS``; ``protocol`` the run's
+    protocol name (`NOT_RECORDED` when its files name none)."""
 
     href: str
     tracker: str
     params: str
     scenario: str
     values: tuple[float | None, ...]
+    protocol: str = NOT_RECORDED
+
+
+@dataclass(frozen=True)
+class ProtocolGroup:
+    """The rows of one protocol, ranked among themselves only.
+
+    ``name``: the protocol (or `NOT_RECORDED`); ``description``, ``prior_knowledge``:
+    from `mhbench.protocol.PROTOCOLS` (empty and None for a name it does not know);
+    ``anchor``: ``[a-z0-9-]`` id of its table.
+    """
+
+    name: str
+    description: str
+    prior_knowledge: bool | None
+    anchor: str
+    rows: tuple[Row, ...]
+
+
+def protocol_groups(rows: Sequence[Row]) -> list[ProtocolGroup]:
+    """``rows`` split by protocol, in the registry's order, then unknown names, then
+    `NOT_RECORDED`; each group keeps the rows' order."""
+    import re
+
+    from mhbench.protocol import PROTOCOLS
+
+    known = list(PROTOCOLS)
+    by_name: dict[str, list[Row]] = {}
+    for row in rows:
+        by_name.setdefault(row.protocol, []).append(row)
+
+    def order(name: str) -> tuple[int, str]:
+        rank = known.index(name) if name in known else len(known) + (name == NOT_RECORDED)
+        return rank, name
+
+    groups = []
+    for name in sorted(by_name, key=order):
+        p = PROTOCOLS.get(name)
+        groups.append(
+            ProtocolGroup(
+                name,
+                p.description if p is not None else "",
+                p.prior_knowledge if p is not None else None,
+                "protocol-" + (re.sub(r"[^a-z0-9]+", "-", name.lower()).strip("-") or "none"),
+                tuple(by_name[name]),
+            )
+        )
+    return groups
 
 
 def params_text(params: dict[str, Any]) -> str:
@@ -170,6 +236,7 @@ def leaderboard_rows(entries: Sequence[tuple[Run, str, str]]) -> list[Row]:
             params_text(run.params),
             scenario,
             tuple(c.value(run) for c in COLUMNS),
+            run.protocol or NOT_RECORDED,
         )
         for run, scenario, href in entries
     ]

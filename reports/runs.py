@@ -81,6 +81,24 @@ class Run:
             for k in sorted(raw)
         }
 
+    @property
+    def protocol(self) -> str | None:
+        """What the tracker saw (`mhbench.protocol`): results.json's ``protocol``, else
+        run.json's, else summary.csv's; None when no file records it (older runs)."""
+        return self._recorded("protocol")
+
+    @property
+    def suite(self) -> str | None:
+        """The suite the run belongs to, recorded like ``protocol``; None: not in a suite."""
+        return self._recorded("suite")
+
+    def _recorded(self, key: str) -> str | None:
+        for data in (self.results, self.info, self.summary):
+            value = data.get(key)
+            if isinstance(value, str) and value:
+                return value
+        return None
+
     def metric(self, path: str) -> float | None:
         """A number of results.json by dotted path (``clear.mota``); None when absent."""
         return number_at(self.results, path, self.folder / RESULTS)

@@ -23,7 +23,7 @@ from pathlib import Path
 from mhbench.dataset.atomic import AtomicDirectory
 from mhbench.errors import UserInputError
 from mhbench.reports.compare_page import compare_href, write_compare_page
-from mhbench.reports.leaderboard import COLUMNS, leaderboard_rows
+from mhbench.reports.leaderboard import COLUMNS, leaderboard_rows, protocol_groups
 from mhbench.reports.render import Entry, environment, slug, write_page
 from mhbench.reports.run_page import write_run_page
 from mhbench.reports.runs import Run, load_runs
@@ -140,6 +140,7 @@ def build_site(
             root_prefix="",
             columns=COLUMNS,
             rows=rows,
+            groups=protocol_groups(rows),
             scenarios=sorted({e.scenario for e in entries}),
             comparisons=[(compare_href(a, b), a, b) for a, b in pairs],
             suite_pages=suite_pages,

@@ -147,9 +147,21 @@ def condition_table(run: Run) -> tuple[list[str], list[tuple[str, list[str]]]]:
     return header, rows
 
 
+def _protocol_text(name: str | None) -> str:
+    """A protocol's name with what it gave (`mhbench.protocol.PROTOCOLS`)."""
+    from mhbench.protocol import PROTOCOLS
+
+    if name is None:
+        return "not recorded (a run made before protocols: it may have seen every plate)"
+    p = PROTOCOLS.get(name)
+    return f"{name}: {p.description}" if p is not None else name
+
+
 def fact_rows(run: Run, scenario: str) -> list[tuple[str, str]]:
-    """Tracker, parameters, versions, dataset and runtime of ``run``."""
+    """Tracker, scenario, protocol, suite, parameters, versions, dataset and runtime of ``run``."""
     rows = [("tracker", run.tracker), ("scenario", scenario)]
+    rows.append(("protocol", _protocol_text(run.protocol)))
+    rows.append(("suite", run.suite or "– (not in a suite)"))
     rows += [(f"param {k}", text_of(v)) for k, v in sorted(run.params.items())]
     rows += [(k, v) for k, v in run.versions.items()]
     rows.append(("dataset", str(run.dataset) if run.dataset is not None else "–"))

@@ -42,16 +42,12 @@ from mhbench.trackers.oracle import OracleTracker
 
 def make_dataset(root: Path, scenario_name: str = "tiny") -> Path:
     """The tiny dataset at ``root`` with ``scenario_name`` in its scenario.yaml."""
-    saved = tiny_dataset.SCENARIO_TEXT
-    tiny_dataset.SCENARIO_TEXT = (
+    scenario = (
         f"name: {json.dumps(scenario_name)}\nseed: 7\n"
         "room: {size: [6.0, 5.0, 3.0]}\n"
         "tracking_area: {polygon: [[-1, -1], [2, -1], [2, 1], [-1, 1]]}\n"
     )
-    try:
-        write_dataset(root)
-    finally:
-        tiny_dataset.SCENARIO_TEXT = saved
+    write_dataset(root, scenario_text=scenario)
     return root
 
 

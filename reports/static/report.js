@@ -54,13 +54,14 @@
     });
   }
 
+  // data-filter-table names a table, or an element holding several (one per protocol)
   function filterTable(select) {
     const table = document.getElementById(select.dataset.filterTable);
     if (!table) {
       return;
     }
     let shown = 0;
-    Array.from(table.tBodies[0].rows).forEach(function (row) {
+    table.querySelectorAll("tbody tr").forEach(function (row) {
       const keep = select.value === "" || row.dataset.scenario === select.value;
       row.hidden = !keep;
       shown += keep ? 1 : 0;
