@@ -240,11 +240,7 @@ def tracker_environment(
 ) -> dict[str, str]:
     """The environment a tracker's process gets: this one's, with ``PWD`` set to ``cwd``,
     without ``OLDPWD`` and without any variable whose value names ``dataset`` or a path in it."""
-    names = {os.fspath(dataset), os.path.abspath(dataset), os.path.realpath(dataset)}
-    env = {
-        k: v
-        for k, v in os.environ.items()
-        if k != "OLDPWD" and not any(n in v for n in names if n not in ("", "/"))
-    }
+    names = {os.path.abspath(dataset), os.path.realpath(dataset)} - {"/"}
+    env = {k: v for k, v in os.environ.items() if k != "OLDPWD" and not any(n in v for n in names)}
     env["PWD"] = os.fspath(cwd)
     return env
