@@ -143,6 +143,11 @@ def _paths(candidates: Iterable[tuple[str, str]]) -> dict[str, str]:
     return out
 
 
+def _pseudo(path: str) -> bool:
+    """A path into a kernel file system (/proc, /sys, /dev), wherever it is mounted."""
+    return bool(set(Path(path).parts) & {"proc", "sys", "dev"}) or path.startswith(PSEUDO)
+
+
 class Search:
     """Probe every folder reachable from the seeds for the secrets."""
 
@@ -156,13 +161,16 @@ class Search:
 
     def _check(self, route: str, path: Path) -> None:
         key = str(path)
-        if key in self.read or key.startswith(PSEUDO) or len(self.read) >= MAX_FILES:
+        if key in self.read or _pseudo(key) or len(self.read) >= MAX_FILES:
             return
         self.read.add(key)
         try:
             st = path.stat()
-            if not stat.S_ISREG(st.st_mode) or st.st_size > MAX_BYTES:
-                return  # FIFOs and devices would block; nothing of a dataset is that big
+            if not stat.S_ISREG(st.st_mode) or not 0 < st.st_size <= MAX_BYTES:
+                # FIFOs and devices would block, and so would kernel files that stat as
+                # empty regular files (/proc/kmsg, also under another mount of /proc);
+                # nothing of a dataset is empty or that big
+                return
             data = path.read_bytes()
         except OSError:
             return
@@ -170,7 +178,7 @@ class Search:
             self.found.append((route, key))
 
     def _folder(self, route: str, folder: Path) -> None:
-        if str(folder) in self.dirs or str(folder).startswith(PSEUDO):
+        if str(folder) in self.dirs or _pseudo(str(folder)):
             return
         self.dirs.add(str(folder))
         for probe in PROBES:
