@@ -33,7 +33,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import TYPE_CHECKING
 
-from mhbench.dataset.atomic import atomic_write_bytes
+from mhbench.dataset.atomic import atomic_write_bytes, link_or_copy
 from mhbench.dataset.layout import CALIBRATION, SCENARIO, background_relpath, frame_relpath
 from mhbench.errors import UserInputError
 from mhbench.view import SCENE_FILE, VIEW_FORMAT, VIEW_VERSION, SceneFile, scene_file_bytes
@@ -160,15 +160,6 @@ def check_protocol(name: str, tracker_cls: type | None, label: str) -> Protocol:
     return protocol
 
 
-def _link(src: Path, dest: Path) -> None:
-    """Hard-link ``src`` at ``dest`` (a copy where linking fails: another file system)."""
-    dest.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        os.link(src, dest)
-    except OSError:
-        shutil.copyfile(src, dest)
-
-
 def _tracking_area(ds: Dataset) -> list[list[float]]:
     import yaml
 
@@ -188,17 +179,17 @@ def _build(ds: Dataset, protocol: Protocol, view: Path) -> None:
     for cam in ds.camera_names:
         for frame in range(ds.n_frames):
             rel = frame_relpath(cam, frame)
-            _link(ds.root / rel, view / rel)
+            link_or_copy(ds.root / rel, view / rel)
         for state in states:
             rel = background_relpath(cam, state)
             if not (ds.root / rel).is_file():
                 raise UserInputError(f"{ds.root / rel}: plate missing (protocol {protocol.name})")
-            _link(ds.root / rel, view / rel)
+            link_or_copy(ds.root / rel, view / rel)
     for rel in protocol.truth_files:
         if not (ds.root / rel).is_file():
             why = "a sealed dataset has none" if ds.manifest.sealed else "it is missing"
             raise UserInputError(f"{ds.root / rel}: protocol {protocol.name} needs it; {why}")
-        _link(ds.root / rel, view / rel)
+        link_or_copy(ds.root / rel, view / rel)
     shutil.copyfile(ds.root / CALIBRATION, view / CALIBRATION)
     scene: SceneFile = {
         "format": VIEW_FORMAT,

@@ -143,9 +143,34 @@ def _paths(candidates: Iterable[tuple[str, str]]) -> dict[str, str]:
     return out
 
 
+KERNEL_FS = {"proc", "sysfs", "devtmpfs", "devpts", "debugfs", "tracefs", "securityfs",
+             "cgroup", "cgroup2", "pstore", "bpf", "mqueue", "configfs", "fusectl",
+             "binfmt_misc", "autofs", "hugetlbfs"}  # fmt: skip
+
+
+def _kernel_mounts() -> tuple[str, ...]:
+    """Mount points of kernel file systems (/proc, /sys, /dev, and their other mounts, e.g.
+    under an old root), from /proc/self/mountinfo: reading some of their files blocks."""
+    try:
+        lines = Path("/proc/self/mountinfo").read_text().splitlines()
+    except OSError:
+        return ()
+    out = []
+    for line in lines:
+        left, _, right = line.partition(" - ")
+        fields = left.split()
+        if len(fields) > 4 and right.split()[:1] and right.split()[0] in KERNEL_FS:
+            out.append(fields[4].rstrip("/") + "/")
+    return tuple(out)
+
+
+_MOUNTS = _kernel_mounts()
+
+
 def _pseudo(path: str) -> bool:
-    """A path into a kernel file system (/proc, /sys, /dev), wherever it is mounted."""
-    return bool(set(Path(path).parts) & {"proc", "sys", "dev"}) or path.startswith(PSEUDO)
+    """A path into a kernel file system, wherever it is mounted."""
+    p = path.rstrip("/") + "/"
+    return p.startswith(PSEUDO) or p.startswith(_MOUNTS)
 
 
 class Search:
