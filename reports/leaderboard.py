@@ -170,6 +170,8 @@ class Row:
     scenario: str
     values: tuple[float | None, ...]
     protocol: str = NOT_RECORDED
+    suite: str = ""
+    """The suite the run belongs to; empty for a single evaluation."""
 
 
 @dataclass(frozen=True)
@@ -237,6 +239,7 @@ def leaderboard_rows(entries: Sequence[tuple[Run, str, str]]) -> list[Row]:
             scenario,
             tuple(c.value(run) for c in COLUMNS),
             run.protocol or NOT_RECORDED,
+            run.suite or "",
         )
         for run, scenario, href in entries
     ]

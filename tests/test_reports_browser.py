@@ -105,7 +105,7 @@ def test_leaderboard_sorts_filters_and_run_pages_load(browser: Any, site: Path) 
     w = Watched(browser)
     page = w.open((site / "index.html").as_uri())
     keys = [c.key for c in COLUMNS]
-    col = 4 + keys.index("rmse_x")  # after tracker, parameters, scenario, protocol
+    col = 5 + keys.index("rmse_x")  # after tracker, parameters, scenario, protocol, suite
     runs = load_runs([site.parent / "results"])
     expected = sorted(r.results["axis_errors"]["overall"]["x"]["rmse"] for r in runs)
     page.click(f"#leaderboard thead th:nth-child({col + 1}) button")
@@ -116,7 +116,7 @@ def test_leaderboard_sorts_filters_and_run_pages_load(browser: Any, site: Path) 
     )
     page.click(f"#leaderboard thead th:nth-child({col + 1}) button")
     assert [float(v) for v in _column(page, col)] == expected[::-1]
-    hota = 4 + keys.index("hota")
+    hota = 5 + keys.index("hota")
     page.click(f"#leaderboard thead th:nth-child({hota + 1}) button")
     values = [float(v) for v in _column(page, hota)]
     assert values == sorted(values, reverse=True)  # HOTA: higher is better, descending first

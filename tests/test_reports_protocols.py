@@ -86,5 +86,8 @@ def test_run_and_compare_pages_say_protocol_and_suite(mixed: Path, tmp_path: Pat
     assert '<th scope="row">suite</th><td>dev</td>' in initial
     unknown = next(html for html in pages.values() if 'protocol-name">not recorded<' in html)
     assert "not recorded (a run made before protocols" in unknown
+    assert 'suite <span class="suite-name">none (a single evaluation)</span>' in unknown
+    index = (site / "index.html").read_text(encoding="utf-8")
+    assert '<td data-sort="dev"><a href=' in index  # the suite beside every score
     compares = [p.read_text(encoding="utf-8") for p in site.glob("compare/*/index.html")]
     assert compares and all("it is not a ranking" in html for html in compares)
