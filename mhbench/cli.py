@@ -257,15 +257,23 @@ def _eval_protocol(tracker: str | None, protocol: str | None) -> str:
     return chosen
 
 
+TrackerOption = Annotated[str | None, typer.Option(help="Registered tracker name.")]
+ParamOption = Annotated[list[str] | None, typer.Option(help="Tracker parameter key=value.")]
+TrackerCmdOption = Annotated[
+    str | None,
+    typer.Option(
+        help="Out-of-process tracker: 'CMD {dataset} {output}' ({dataset}: its public view)."
+    ),
+]
+
+
 @app.command("eval")
 def eval_(
     datasets: Annotated[list[Path], typer.Argument(help="Dataset folders.")],
     output: Annotated[Path, typer.Option("-o", "--output", help="Results folder.")],
-    tracker: Annotated[str | None, typer.Option(help="Registered tracker name.")] = None,
-    param: Annotated[list[str] | None, typer.Option(help="Tracker parameter key=value.")] = None,
-    tracker_cmd: Annotated[
-        str | None, typer.Option(help="Out-of-process tracker: 'CMD {dataset} {output}'.")
-    ] = None,
+    tracker: TrackerOption = None,
+    param: ParamOption = None,
+    tracker_cmd: TrackerCmdOption = None,
     protocol: Annotated[
         str | None,
         typer.Option(
@@ -351,11 +359,9 @@ def eval_(
 def suite(
     name: Annotated[str, typer.Argument(help="Suite: dev (tune here) or test (report here).")],
     output: Annotated[Path, typer.Option("-o", "--output", help="Suite folder (shared by runs).")],
-    tracker: Annotated[str | None, typer.Option(help="Registered tracker name.")] = None,
-    param: Annotated[list[str] | None, typer.Option(help="Tracker parameter key=value.")] = None,
-    tracker_cmd: Annotated[
-        str | None, typer.Option(help="Out-of-process tracker: 'CMD {dataset} {output}'.")
-    ] = None,
+    tracker: TrackerOption = None,
+    param: ParamOption = None,
+    tracker_cmd: TrackerCmdOption = None,
     protocol: Annotated[
         str | None,
         typer.Option(help="What the tracker may see: initial (default) or all-plates."),

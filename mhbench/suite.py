@@ -188,7 +188,11 @@ def prepare_dataset(
         if manifest.scenario_hash == expected and verify_dataset(dataset).ok:
             return dataset, 0.0
     opts = GenerateOptions(
-        workers=workers, preset=opts.preset, blender=blender, resume=True, overwrite=dataset.exists()
+        workers=workers,
+        preset=opts.preset,
+        blender=blender,
+        resume=True,
+        overwrite=dataset.exists(),
     )
     with progress_display(loaded.scenario.name) as bar:
         result = generate(loaded, folder, opts, progress_bar=bar)
@@ -327,7 +331,10 @@ def load_suite_runs(out_dir: Path) -> list[dict[str, Any]]:
 
 def _values(run: dict[str, Any], metric: str, scenarios: Sequence[str]) -> list[float]:
     by_name = {r["scenario"]: r for r in run["rows"] if r.get("status") == "ok"}
-    return [float(by_name[s].get(metric, float("nan"))) if s in by_name else float("nan") for s in scenarios]
+    return [
+        float(by_name[s].get(metric, float("nan"))) if s in by_name else float("nan")
+        for s in scenarios
+    ]
 
 
 def leaderboard_tables(
@@ -340,7 +347,9 @@ def leaderboard_tables(
     from mhbench.metrics.bootstrap import mean_interval, paired_difference
 
     if rank_by not in LEADERBOARD_METRICS:
-        raise UserInputError(f"--rank-by {rank_by!r}: expected one of {', '.join(LEADERBOARD_METRICS)}")
+        raise UserInputError(
+            f"--rank-by {rank_by!r}: expected one of {', '.join(LEADERBOARD_METRICS)}"
+        )
     groups: dict[tuple[str, str, bool], list[dict[str, Any]]] = {}
     for run in load_suite_runs(out_dir):
         groups.setdefault((run["suite"], run["protocol"], bool(run["quick"])), []).append(run)
@@ -369,7 +378,9 @@ def leaderboard_tables(
                     float("nan"), float("nan"), float("nan"), False
                 )  # fmt: skip
                 continue
-            d = paired_difference(_values(run, rank_by, scenarios), _values(nxt[1], rank_by, scenarios))
+            d = paired_difference(
+                _values(run, rank_by, scenarios), _values(nxt[1], rank_by, scenarios)
+            )
             i = d.interval
             row["vs_next"], row["vs_next_low"], row["vs_next_high"] = i.mean, i.low, i.high
             row["tie_with_next"] = d.tie
@@ -398,7 +409,10 @@ def write_leaderboard(out_dir: Path, rank_by: str = "MOTA") -> Path:
     """``leaderboard.md``, ``.csv`` and ``.json`` in ``out_dir`` from every suite run there;
     returns the Markdown file."""
     tables = leaderboard_tables(out_dir, rank_by)
-    lines = [f"# Suite leaderboard (ranked by {rank_by}; mean over scenarios [95% bootstrap interval])", ""]
+    lines = [
+        f"# Suite leaderboard (ranked by {rank_by}; mean over scenarios [95% bootstrap interval])",
+        "",
+    ]
     frames = []
     for (suite, protocol, quick), table in tables:
         preset = "quick" if quick else "full"
@@ -406,9 +420,13 @@ def write_leaderboard(out_dir: Path, rank_by: str = "MOTA") -> Path:
         head = ["rank", "configuration", "scenarios", *LEADERBOARD_METRICS, f"{rank_by} vs next"]
         lines += ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
         for _, row in table.iterrows():
-            diff = "" if pd.isna(row["vs_next"]) else (
-                f"{row['vs_next']:+.3f} [{row['vs_next_low']:+.3f}, {row['vs_next_high']:+.3f}]"
-                + (" tie" if row["tie_with_next"] else "")
+            diff = (
+                ""
+                if pd.isna(row["vs_next"])
+                else (
+                    f"{row['vs_next']:+.3f} [{row['vs_next_low']:+.3f}, {row['vs_next_high']:+.3f}]"
+                    + (" tie" if row["tie_with_next"] else "")
+                )
             )
             failed = f" ({row['failed']} failed)" if row["failed"] else ""
             cells = [str(row["rank"]), f"`{row['configuration']}`", f"{row['scenarios']}{failed}"]
@@ -419,7 +437,9 @@ def write_leaderboard(out_dir: Path, rank_by: str = "MOTA") -> Path:
     md = out_dir / "leaderboard.md"
     atomic_write_bytes(md, ("\n".join(lines) + "\n").encode())
     combined = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
-    atomic_write_bytes(out_dir / "leaderboard.csv", combined.to_csv(index=False, lineterminator="\n").encode())
+    atomic_write_bytes(
+        out_dir / "leaderboard.csv", combined.to_csv(index=False, lineterminator="\n").encode()
+    )
     atomic_write_bytes(
         out_dir / "leaderboard.json",
         (combined.to_json(orient="records", indent=1) + "\n").encode(),

@@ -64,7 +64,9 @@ def suite_tables(
     out = []
     for (suite, protocol, quick), table in leaderboard_tables(suite_dir, rank_by):
         rows = table.to_dict(orient="records")
-        scenarios = sorted({r["scenario"] for row in rows for r in runs[row["configuration"]]["rows"]})
+        scenarios = sorted(
+            {r["scenario"] for row in rows for r in runs[row["configuration"]]["rows"]}
+        )
         values = [
             float(r[rank_by])
             for row in rows
@@ -86,10 +88,14 @@ def suite_tables(
                     continue
                 v = float(r.get(rank_by, math.nan))
                 ok = math.isfinite(v)
-                cells.append(Cell(v if ok else None, _level(v, low, high, higher) if ok else None, href))
+                cells.append(
+                    Cell(v if ok else None, _level(v, low, high, higher) if ok else None, href)
+                )
             heat.append((row["configuration"], cells))
         out.append(
-            SuiteTable(suite, protocol, "quick" if quick else "full", rank_by, rows, scenarios, heat)
+            SuiteTable(
+                suite, protocol, "quick" if quick else "full", rank_by, rows, scenarios, heat
+            )
         )
     return out
 

@@ -78,7 +78,9 @@ def test_suites_use_disjoint_seed_ranges() -> None:
 def test_spread_table_counts_what_was_drawn() -> None:
     rows = family_spread("lab", range(0, 5))
     assert [r["seed"] for r in rows] == list(range(5))
-    assert sum(r["humans"] for r in rows) == sum(len(draw_family("lab", s)["humans"]) for s in range(5))
+    assert sum(r["humans"] for r in rows) == sum(
+        len(draw_family("lab", s)["humans"]) for s in range(5)
+    )
     table = spread_table(rows)
     assert table.startswith("| over 5 seeds (0-4) |") and "| cameras |" in table
 

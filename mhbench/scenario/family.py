@@ -78,7 +78,10 @@ def _room(rng: np.random.Generator) -> tuple[dict[str, Any], float, float, float
         dark = rng.uniform(0.25, 0.45)
         floor = {
             "type": "checker",
-            "colors": [_colour(rng, (0.0, 0.25), (dark + 0.15, dark + 0.3)), _colour(rng, (0.0, 0.25), (dark, dark + 0.05))],
+            "colors": [
+                _colour(rng, (0.0, 0.25), (dark + 0.15, dark + 0.3)),
+                _colour(rng, (0.0, 0.25), (dark, dark + 0.05)),
+            ],
             "square_m": _r(rng.choice([0.4, 0.5, 0.6, 1.0]), 2),
         }
     else:
@@ -191,11 +194,18 @@ def _light_event(rng: np.random.Generator, kind: str, start: float) -> tuple[lis
         return [{"type": "switch_off", "at_s": start, "until_s": end}], end
     if kind == "dim":
         to, over = _r(rng.uniform(0.05, 0.25), 2), _r(rng.choice([0.0, 0.5, 1.0]), 1)
-        back = {"type": "keyframe", "time_s": _r(end + over, 1), "factor": 1.0, "interpolation": "step"}
+        back = {
+            "type": "keyframe",
+            "time_s": _r(end + over, 1),
+            "factor": 1.0,
+            "interpolation": "step",
+        }
         return [{"type": "dim", "at_s": start, "to": to, "over_s": over}, back], end + over
     if kind == "flicker":
         rate, low = _r(rng.uniform(2.0, 6.0), 1), _r(rng.uniform(0.05, 0.2), 2)
-        return [{"type": "flicker", "start_s": start, "end_s": end, "rate_hz": rate, "low": low}], end
+        return [
+            {"type": "flicker", "start_s": start, "end_s": end, "rate_hz": rate, "low": low}
+        ], end
     factor = _r(rng.uniform(4.0, 8.0), 1)
     return [{"type": "saturate", "at_s": start, "until_s": end, "factor": factor}], end
 
@@ -415,7 +425,10 @@ def draw_family(family: str, seed: int) -> dict[str, Any]:
 
 def family_yaml(family: str, seed: int) -> str:
     """``draw_family(family, seed)`` as YAML text: same family and seed, same bytes."""
-    header = f"# Scenario family {family!r}, seed {seed}: mhbench scenarios family {family} --seed {seed}\n"
+    header = (
+        f"# Scenario family {family!r}, seed {seed}: "
+        f"mhbench scenarios family {family} --seed {seed}\n"
+    )
     return header + _dump(draw_family(family, seed))
 
 
@@ -478,7 +491,8 @@ def spread_table(rows: list[dict[str, Any]]) -> str:
         return ", ".join(f"{k} {v}" for k, v in sorted(c.items(), key=lambda kv: -kv[1]))
 
     lines = [
-        f"| over {len(rows)} seeds ({rows[0]['seed']}-{rows[-1]['seed']}) | min / median / max, or counts |",
+        f"| over {len(rows)} seeds ({rows[0]['seed']}-{rows[-1]['seed']}) "
+        "| min / median / max, or counts |",
         "|---|---|",
         f"| room floor area, m² | {numbers('room_area_m2')} |",
         f"| room height, m | {numbers('room_height_m')} |",
