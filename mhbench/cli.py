@@ -442,13 +442,23 @@ def score(
         Path | None,
         typer.Option(help="Truth bundle of a sealed dataset (or a folder of bundles by name)."),
     ] = None,
+    protocol: Annotated[
+        str | None,
+        typer.Option(
+            help="The protocol the predictions were made under, as their maker declares it "
+            "(initial, all-plates); recorded as 'declared: NAME'. Default: not recorded."
+        ),
+    ] = None,
+    suite: Annotated[str | None, typer.Option(help="The suite they belong to, if any.")] = None,
 ) -> None:
     """Score a predictions file against a dataset (a sealed one against its --truth bundle)."""
     from mhbench.evaluate import score_predictions, write_score
+    from mhbench.protocol import get_protocol
 
+    declared = None if protocol is None else f"declared: {get_protocol(protocol).name}"
     result = score_predictions(dataset, predictions, threshold, truth=truth)
     if output is not None:
-        write_score(result, output, predictions.stem)
+        write_score(result, output, predictions.stem, protocol=declared, suite=suite)
     for key, value in result.summary().items():
         typer.echo(f"{key}: {value:.6g}")
 

@@ -75,3 +75,27 @@ def test_help_imports_nothing_heavy() -> None:
 def test_unknown_command_is_a_usage_error(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["bogus"]) == 2
     assert "No such command 'bogus'" in capsys.readouterr().err
+
+
+def test_score_records_a_declared_protocol(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import json
+
+    import pandas as pd
+
+    write_dataset(tmp_path / "ds")
+    traj = pd.read_csv(tmp_path / "ds" / "ground_truth" / "trajectories.csv")
+    pred = tmp_path / "made-elsewhere.csv"
+    traj[["frame", "target_id", "x", "y", "z"]].to_csv(pred, index=False)
+    args = ["score", str(pred), "--dataset", str(tmp_path / "ds"), "-o", str(tmp_path / "r")]
+    assert main([*args, "--protocol", "initial", "--suite", "test"]) == 0
+    results = json.loads((tmp_path / "r" / "results.json").read_text())
+    assert (results["protocol"], results["suite"]) == ("declared: initial", "test")
+    row = pd.read_csv(tmp_path / "r" / "summary.csv").iloc[0]
+    assert (row["protocol"], row["suite"]) == ("declared: initial", "test")
+    assert main([*args]) == 0  # nothing declared: nothing recorded
+    assert json.loads((tmp_path / "r" / "results.json").read_text())["protocol"] is None
+    capsys.readouterr()
+    assert main([*args, "--protocol", "whatever"]) == 2
+    assert "unknown protocol 'whatever'" in capsys.readouterr().err
