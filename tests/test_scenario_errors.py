@@ -166,3 +166,19 @@ def test_missing_file_is_a_clear_error(capsys: pytest.CaptureFixture[str]) -> No
 def test_unknown_builtin_suggests_a_name(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["scenarios", "show", "smok"]) == 2
     assert "Did you mean 'smoke'?" in capsys.readouterr().err
+
+
+def test_a_lens_that_folds_back_inside_the_image_is_refused() -> None:
+    from pathlib import Path
+
+    from mhbench.scenario import ScenarioError, builtin_path, load_scenario
+
+    text = builtin_path("smoke").read_text(encoding="utf-8")
+    lens = "    distortion: [{}]\n    extrinsics: {{type: look_at, position: [-2.8"
+    base = "    extrinsics: {type: look_at, position: [-2.8"
+    assert text.count(base) == 1
+    folds = text.replace(base, lens.format("-0.2303, 0.0149, 0.0009, 0.00049"))
+    with pytest.raises(ScenarioError, match=r"cameras\[0\]\.distortion: the lens folds back"):
+        load_scenario(Path("smoke.yaml"), text=folds)
+    barrel = text.replace(base, lens.format("-0.1, 0.02, 0.0, 0.0"))  # a real lens: accepted
+    assert load_scenario(Path("smoke.yaml"), text=barrel).scenario.cameras[0].distortion[0] == -0.1

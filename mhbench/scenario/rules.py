@@ -13,6 +13,8 @@ from collections import Counter
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
+
 from mhbench.errors import UserInputError
 from mhbench.scenario.cameras import CameraFromFile, DefinedCamera
 from mhbench.scenario.diagnostics import Diagnostic
@@ -137,6 +139,40 @@ def _cameras(s: Scenario) -> Iterator[Diagnostic]:
             yield Diagnostic(("cameras", i, "extrinsics"), f"cannot build this camera: {exc}")
             continue
         yield from _camera_in_room(s, cam.center, ("cameras", i, "extrinsics"))
+        if c.distortion:
+            yield from _lens_folds(c, cam.K, i)
+
+
+def _radial(k: list[float], r: np.ndarray) -> np.ndarray:
+    """OpenCV's radial distortion of normalised radii ``r``: r (1 + k1 r^2 + k2 r^4 + k3 r^6)
+    / (1 + k4 r^2 + k5 r^4 + k6 r^6), from the coefficient list (k1, k2, p1, p2, k3, ...)."""
+    k1, k2 = k[0], k[1]
+    k3 = k[4] if len(k) > 4 else 0.0
+    k4, k5, k6 = (k[5], k[6], k[7]) if len(k) > 7 else (0.0, 0.0, 0.0)
+    r2 = r * r
+    return r * (1 + r2 * (k1 + r2 * (k2 + r2 * k3))) / (1 + r2 * (k4 + r2 * (k5 + r2 * k6)))
+
+
+def _lens_folds(c: DefinedCamera, K: np.ndarray, i: int) -> Iterator[Diagnostic]:
+    """A lens whose radial distortion stops growing before it reaches the image's farthest
+    corner maps no ray to that corner (and would make Blender render an unbounded pinhole)."""
+    w, h = c.resolution
+    fx, fy, cx, cy = K[0, 0], K[1, 1], K[0, 2], K[1, 2]
+    corner = max(
+        math.hypot((u - cx) / fx, (v - cy) / fy) for u in (-0.5, w - 0.5) for v in (-0.5, h - 0.5)
+    )
+    r = np.linspace(0.0, 4.0 * corner, 4001)
+    rd = _radial(list(c.distortion), r)
+    stops = np.flatnonzero(np.diff(rd) <= 0)
+    reach = float(rd[: stops[0] + 1].max()) if stops.size else float(rd.max())
+    if reach < corner:
+        yield Diagnostic(
+            ("cameras", i, "distortion"),
+            f"the lens folds back inside the image: its radial distortion grows only to a "
+            f"normalised radius of {reach:.3f}, short of the farthest corner's {corner:.3f}; "
+            "expected coefficients whose distortion grows monotonically out to every corner "
+            "(a real calibration's)",
+        )
 
 
 def _camera_in_room(s: Scenario, center, path: DataPath) -> Iterator[Diagnostic]:
