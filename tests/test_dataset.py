@@ -655,3 +655,23 @@ def test_initial_plate_must_name_a_plate(tmp_path: Path, initial: str | None, ex
     with pytest.raises(UserInputError, match=expected):
         write_dataset(tmp_path / "ds", initial_plate=initial)
     assert not (tmp_path / "ds").exists()
+
+
+def test_remove_temporaries_deletes_only_half_written_files(tmp_path: Path) -> None:
+    from mhbench.dataset.atomic import atomic_write_bytes, remove_temporaries
+
+    atomic_write_bytes(tmp_path / "frames" / "cam0" / "000001.png", b"done")
+    atomic_write_bytes(tmp_path / "scenario.yaml", b"done")
+    (tmp_path / "frames" / "cam0" / ".000002.tmp-1a2b3c4d.png").write_bytes(b"half")
+    (tmp_path / ".scenario.tmp-0badf00d.yaml").write_bytes(b"half")
+    (tmp_path / ".manifest.tmp-12345678.json").write_bytes(b"half")
+    (tmp_path / "extras").mkdir()
+    (tmp_path / "extras" / "notes.tmp-1a2b3c4d.txt").write_bytes(b"a user's file")  # no dot
+    removed = remove_temporaries(tmp_path)
+    assert removed == [
+        ".manifest.tmp-12345678.json",
+        ".scenario.tmp-0badf00d.yaml",
+        "frames/cam0/.000002.tmp-1a2b3c4d.png",
+    ]
+    left = sorted(p.relative_to(tmp_path).as_posix() for p in tmp_path.rglob("*") if p.is_file())
+    assert left == ["extras/notes.tmp-1a2b3c4d.txt", "frames/cam0/000001.png", "scenario.yaml"]

@@ -245,6 +245,10 @@ def test_frames_option_renders_part_then_resume_finishes(
     part = generate(loaded, tmp_path, GenerateOptions(frames=(0, 30)))
     assert not part.complete and (part.shards_done, part.shards_total) == (1, 3)
     assert not (tmp_path / "long").exists()
+    # what a SIGKILL in the middle of a write leaves behind: atomic_path's temporaries
+    staging = tmp_path / ".long.generating" / "dataset"
+    (staging / "frames" / "cam0" / ".000031.tmp-1a2b3c4d.png").write_bytes(b"\x89PNG half")
+    (staging / ".scenario.tmp-0badf00d.yaml").write_text("name: lo")
     rest = generate(loaded, tmp_path, GenerateOptions(resume=True))
     assert rest.complete and rest.shards_kept == 1
     assert _files(rest.path) == _files(reference)

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import secrets
 import shutil
 from collections.abc import Callable, Iterator
@@ -20,7 +21,15 @@ from typing import Self
 
 from mhbench.errors import UserInputError
 
-__all__ = ["AtomicDirectory", "atomic_path", "atomic_write_bytes", "fsync_dir", "link_or_copy"]
+__all__ = [
+    "TEMPORARY_NAME",
+    "AtomicDirectory",
+    "atomic_path",
+    "atomic_write_bytes",
+    "fsync_dir",
+    "link_or_copy",
+    "remove_temporaries",
+]
 
 
 def fsync_dir(path: Path) -> None:
@@ -59,6 +68,24 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
         tmp.unlink(missing_ok=True)
         raise
     fsync_dir(final.parent)
+
+
+TEMPORARY_NAME = re.compile(r"\..+\.tmp-[0-9a-f]{8}(\.[^/.]+)?")
+"""The name `atomic_path` gives a file while it is written (``.calibration.tmp-1a2b3c4d.json``)."""
+
+
+def remove_temporaries(root: str | os.PathLike[str]) -> list[str]:
+    """Delete the half-written files a killed run left under ``root`` (`TEMPORARY_NAME`; no
+    finished file has such a name); returns their paths relative to ``root``, sorted."""
+    base = Path(root)
+    removed = []
+    for dirpath, _dirnames, filenames in os.walk(base):
+        for name in filenames:
+            if TEMPORARY_NAME.fullmatch(name):
+                path = Path(dirpath) / name
+                path.unlink(missing_ok=True)
+                removed.append(path.relative_to(base).as_posix())
+    return sorted(removed)
 
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes | Callable[[], bytes]) -> None:

@@ -27,6 +27,7 @@ import pandas as pd
 
 from mhbench.camera import BlenderCameraParams, Camera, from_blender
 from mhbench.dataset import DatasetWriter, ShardStatus, verify_dataset
+from mhbench.dataset.atomic import remove_temporaries
 from mhbench.errors import MhbenchError, UserInputError
 from mhbench.generate.cameras import RenderCamera, render_camera
 from mhbench.generate.convert import Converter, load_part_geometry
@@ -448,6 +449,8 @@ def generate(
         opts.resume and identity.is_file() and identity.read_text().strip() == s.content_hash()
     ):
         shutil.rmtree(work)  # start clean: not resuming, or another scenario's leftovers
+    elif work.exists():
+        remove_temporaries(work)  # files a killed run was writing would block the publish
     work.mkdir(parents=True, exist_ok=True)
     identity.write_text(s.content_hash() + "\n", encoding="utf-8")
     progress = Progress.load(work / "progress.json", s.content_hash())
