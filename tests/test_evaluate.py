@@ -217,3 +217,36 @@ def test_param_values_are_read_as_written() -> None:
 
     got = _params(["a=0.5", "b=true", "c=off", "d=[1, 2]", "e=dis", "f=No"])
     assert got == {"a": 0.5, "b": True, "c": "off", "d": [1, 2], "e": "dis", "f": "No"}
+
+
+@pytest.mark.parametrize("damage", ["edited table", "pending shard", "frame count", "fps"])
+def test_a_damaged_dataset_is_never_scored(tmp_path: Path, damage: str) -> None:
+    from mhbench.dataset import Dataset
+
+    root = tmp_path / "ds"
+    write_dataset(root)
+    pred = Dataset.open(root).trajectories()[["frame", "target_id", "x", "y", "z"]]
+    score_predictions(root, pred)  # intact: scored
+    manifest = json.loads((root / "manifest.json").read_text())
+    traj = root / "ground_truth" / "trajectories.csv"
+    if damage == "edited table":  # the truth itself moved: MOTA 1.000 against a lie
+        lines = traj.read_text().splitlines()
+        lines[1] = lines[1].replace(lines[1].split(",")[3], "9.5", 1)
+        traj.write_text("\n".join(lines) + "\n")
+        expected = "ground_truth/trajectories.csv: sha256 differs"
+    elif damage == "pending shard":
+        manifest["shards"] = [
+            {"id": "s0", "cameras": ["cam0"], "start_frame": 0, "stop_frame": 3, "status": "pending"}
+        ]
+        expected = "shard 's0' is pending"
+    elif damage == "frame count":
+        manifest["n_frames"] += 1
+        expected = "frames; manifest.json says"
+    else:
+        manifest["fps"] *= 2
+        expected = "time == frame / fps"
+    if damage != "edited table":
+        (root / "manifest.json").write_text(json.dumps(manifest))
+    with pytest.raises(UserInputError, match="cannot be scored") as info:
+        score_predictions(root, pred)
+    assert expected in str(info.value)

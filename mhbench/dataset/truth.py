@@ -214,7 +214,8 @@ def open_truth(
 ) -> GroundTruth:
     """The ground truth to score ``dataset`` against.
 
-    ``truth`` None: the dataset itself, which must not be sealed. Otherwise
+    ``truth`` None: the dataset itself, which must not be sealed and must pass
+    `mhbench.dataset.verify.scoring_problems` (its tables unedited). Otherwise
     the truth bundle at ``truth`` (or ``truth/<dataset name>``, see
     `find_bundle`), after checking that its ``truth.json`` is bound to this
     dataset's ``manifest.json`` and that every bundle file has the sha256 it
@@ -226,6 +227,16 @@ def open_truth(
     if truth is None:
         if ds.manifest.sealed:
             raise UserInputError(f"dataset {ds.root} is sealed: give its truth bundle with --truth")
+        from mhbench.dataset.verify import scoring_problems
+
+        problems = scoring_problems(ds.root, ds.manifest)
+        if problems:
+            listed = "; ".join(str(p) for p in problems[:3])
+            more = f" (and {len(problems) - 3} more)" if len(problems) > 3 else ""
+            raise UserInputError(
+                f"dataset {ds.root} cannot be scored: {listed}{more}; "
+                f"mhbench verify {ds.root} lists every problem"
+            )
         return ds
     root = find_bundle(truth, ds.root)
     bound = load_truth_manifest(root / TRUTH_FILE)

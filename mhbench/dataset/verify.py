@@ -44,7 +44,14 @@ from mhbench.dataset.truth import (
 )
 from mhbench.errors import UserInputError
 
-__all__ = ["MAX_PROBLEMS_PER_FILE", "Problem", "VerifyReport", "verify_dataset", "verify_truth"]
+__all__ = [
+    "MAX_PROBLEMS_PER_FILE",
+    "Problem",
+    "VerifyReport",
+    "scoring_problems",
+    "verify_dataset",
+    "verify_truth",
+]
 
 #: Problems listed per file before the rest are summed up in one line.
 MAX_PROBLEMS_PER_FILE = 50
@@ -209,7 +216,9 @@ def _check_sealed(present: set[str], scenario: dict | None, found: _Problems) ->
     """A sealed dataset holds no ground truth, no labels, no humans and no light schedules."""
     for rel in sorted(present):
         if rel.split("/", 1)[0] in (GROUND_TRUTH_DIR, EXTRAS_DIR):
-            found.add(rel, "a sealed dataset holds no ground truth or labels: they go in its truth bundle")
+            found.add(
+                rel, "a sealed dataset holds no ground truth or labels: they go in its truth bundle"
+            )
     if scenario is None:
         return
     if scenario.get("humans"):
@@ -550,3 +559,42 @@ def verify_truth(
         present, found, {TRUTH_FILE, SCENARIO}, {GROUND_TRUTH_DIR, EXTRAS_DIR}, "a truth bundle"
     )
     return VerifyReport(root, found.result(), "truth bundle")
+
+
+def scoring_problems(root: str | os.PathLike[str], manifest: Manifest) -> tuple[Problem, ...]:
+    """The cheap checks a dataset must pass before it is scored against its own ground
+    truth: every shard done, ``calibration.json`` and every ground-truth table listed in
+    ``manifest.json`` with that sha256 (scoring never reads an edited table), ``n_frames``
+    frames per camera, and trajectories within ``n_frames`` at ``time == frame / fps``
+    (a changed frame count or fps). The frames' own hashes are `verify_dataset`'s job."""
+    base = Path(root)
+    found = _Problems()
+    for shard in manifest.shards:
+        if shard.status != "done":
+            found.add(MANIFEST, f"shard {shard.id!r} is {shard.status}: the dataset is incomplete")
+    for rel in (CALIBRATION, *(t.relpath for t in TABLES.values())):
+        digest = manifest.files.get(rel)
+        if digest is None:
+            found.add(rel, "not listed in manifest.json")
+        elif not (base / rel).is_file():
+            found.add(rel, "listed in manifest.json but missing")
+        elif sha256_file(base / rel) != digest:
+            found.add(
+                rel,
+                f"sha256 differs from {digest} in manifest.json: the file changed after the "
+                "dataset was written",
+            )
+    for cam in manifest.cameras:
+        folder = base / FRAMES_DIR / cam
+        names = [e.name for e in os.scandir(folder)] if folder.is_dir() else []
+        n = sum(FRAME_NAME.fullmatch(name) is not None for name in names)
+        if n != manifest.n_frames:
+            found.add(f"{FRAMES_DIR}/{cam}", f"{n} frames; manifest.json says {manifest.n_frames}")
+    if not found.result():
+        _, problems = parse_csv(
+            _in_context(TRAJECTORIES, manifest, manifest.cameras),
+            (base / TRAJECTORIES.relpath).read_bytes(),
+        )
+        for p in problems:
+            found.add(TRAJECTORIES.relpath, f"{p} (against manifest.json's n_frames and fps)")
+    return found.result()
