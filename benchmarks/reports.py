@@ -110,7 +110,8 @@ def write_dataset(root: Path, n_frames: int) -> Path:
                     )
                 w.write_frame(cam.name, f, image // 3 if dark else image)
                 level = 0.1 if dark else 1.0
-                light.append((f, cam.name, "insufficient" if dark else "good", level, 40.0 * level))
+                condition = "insufficient" if dark else "good"
+                light.append((f, cam.name, condition, level, 40.0 * level, 0.0))  # 0: no clipping
         visibility = pd.DataFrame(vis, columns=VISIBILITY.column_names)
         events = [
             ("light_change", NO_TARGET, NO_CAMERA, f, f) for f in DARK if 0 < f < n_frames
@@ -142,7 +143,7 @@ def make_run(dataset: Path, out: Path) -> Path:
     from mhbench.trackers.oracle import OracleTracker
 
     tracker = OracleTracker(noise_m=0.05, dropout=0.05, swap_rate=0.01, seed=0)
-    result = run_tracker(tracker, dataset, out)
+    result = run_tracker(tracker, dataset, out, protocol="oracle")
     write_score(score_predictions(dataset, out / "predictions.csv"), out, "oracle", result)
     return out
 
