@@ -182,3 +182,22 @@ def test_a_lens_that_folds_back_inside_the_image_is_refused() -> None:
         load_scenario(Path("smoke.yaml"), text=folds)
     barrel = text.replace(base, lens.format("-0.1, 0.02, 0.0, 0.0"))  # a real lens: accepted
     assert load_scenario(Path("smoke.yaml"), text=barrel).scenario.cameras[0].distortion[0] == -0.1
+
+
+def test_a_same_as_cycle_is_refused_at_validation() -> None:
+    # generate used to loop forever on it, without output
+    from pathlib import Path
+
+    from mhbench.scenario import ScenarioError, load_scenario
+
+    text = (
+        "name: cyc\nextends: smoke\nhumans:\n"
+        "  - {id: 1, appearance: {same_as: 2}, motion: {type: stand, position: [0, 0]}}\n"
+        "  - {id: 2, appearance: {same_as: 1}, motion: {type: stand, position: [1, 1]}}\n"
+    )
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(Path("cyc.yaml"), text=text)
+    assert "cyc.yaml:4:" in str(info.value)
+    assert "humans[0].appearance.same_as: same_as references form a cycle (1 -> 2 -> 1)" in str(
+        info.value
+    )

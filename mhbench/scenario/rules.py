@@ -308,23 +308,34 @@ def _references(s: Scenario) -> Iterator[Diagnostic]:
                     f"ids in this scenario: {listed}",
                 )
     by_id = {h.id: h for h in s.humans}
-    for i, h in enumerate(s.humans):
-        seen = [h.id]
-        cur = h
-        while True:
-            nxt = cur.references.get("motion.target", cur.references.get("motion.partner"))
-            if nxt is None or nxt not in by_id or nxt == cur.id:
-                break
-            if nxt in seen:
-                chain = " -> ".join(str(x) for x in [*seen, nxt])
-                yield Diagnostic(
-                    ("humans", i, "motion", "type"),
-                    f"motion references form a cycle ({chain}); expected at least one "
-                    "human in the chain to move on its own (path, wander or stand)",
-                )
-                break
-            seen.append(nxt)
-            cur = by_id[nxt]
+    chains = (  # what a reference of each kind points to, where a cycle is reported, and why
+        (
+            lambda h: h.references.get("motion.target", h.references.get("motion.partner")),
+            ("motion", "type"),
+            "motion references form a cycle ({chain}); expected at least one human in the "
+            "chain to move on its own (path, wander or stand)",
+        ),
+        (
+            lambda h: h.references.get("appearance.same_as"),
+            ("appearance", "same_as"),
+            "same_as references form a cycle ({chain}); expected at least one human in the "
+            "chain to have an appearance of its own (colours or a texture)",
+        ),
+    )
+    for follow, where, message in chains:
+        for i, h in enumerate(s.humans):
+            seen = [h.id]
+            cur = h
+            while True:
+                nxt = follow(cur)
+                if nxt is None or nxt not in by_id or nxt == cur.id:
+                    break
+                if nxt in seen:
+                    chain = " -> ".join(str(x) for x in [*seen, nxt])
+                    yield Diagnostic(("humans", i, *where), message.format(chain=chain))
+                    break
+                seen.append(nxt)
+                cur = by_id[nxt]
 
 
 def _speeds(s: Scenario) -> Iterator[Diagnostic]:
