@@ -201,3 +201,28 @@ def test_a_same_as_cycle_is_refused_at_validation() -> None:
     assert "humans[0].appearance.same_as: same_as references form a cycle (1 -> 2 -> 1)" in str(
         info.value
     )
+
+
+@pytest.mark.parametrize(
+    ("field", "value"),
+    [
+        ("name", "x" * 300),  # names the dataset folder: ENAMETOOLONG in generate
+        ("cameras[0].name", "c" * 65),
+        ("cameras[0].name", "-cam"),
+        ("cameras[0].name", ".cam"),
+        ("cameras[0].name", "kaméra"),
+    ],
+)
+def test_names_follow_the_dataset_naming_rule_at_validation(field: str, value: str) -> None:
+    from pathlib import Path
+
+    from mhbench.scenario import ScenarioError, builtin_path, load_scenario
+
+    text = builtin_path("smoke").read_text(encoding="utf-8")
+    if field == "name":
+        text = text.replace("name: smoke", f"name: '{value}'", 1)
+    else:
+        text = text.replace("  - name: cam0", f"  - name: '{value}'", 1)
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(Path("smoke.yaml"), text=text)
+    assert f"{field}: " in str(info.value) and "1-64 characters from" in str(info.value)

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from mhbench.errors import UserInputError
+from mhbench.names import NAME_PATTERN, NAME_RULE
 
 __all__ = [
     "BACKGROUND_DIR",
@@ -39,8 +40,6 @@ BACKGROUND_DIR = "background"
 GROUND_TRUTH_DIR = "ground_truth"
 EXTRAS_DIR = "extras"
 
-#: Camera names and lighting-state names become folder and file names.
-NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}")
 #: A frame file name: the 0-based frame number in 6 digits.
 FRAME_NAME = re.compile(r"([0-9]{6})\.png")
 #: Frame numbers have 6 digits, so at most this many frames.
@@ -53,10 +52,7 @@ def check_name(kind: str, name: object) -> str:
     Valid: 1-64 characters from ``A-Z a-z 0-9 _ . -``, starting with a letter or digit.
     """
     if not isinstance(name, str) or NAME_PATTERN.fullmatch(name) is None:
-        raise UserInputError(
-            f"invalid {kind} name {name!r}: expected 1-64 characters from "
-            "A-Z a-z 0-9 _ . - starting with a letter or digit"
-        )
+        raise UserInputError(f"invalid {kind} name {name!r}: expected {NAME_RULE}")
     return name
 
 

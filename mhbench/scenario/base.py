@@ -8,6 +8,8 @@ from typing import Annotated
 
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field
 
+from mhbench.names import NAME_PATTERN, NAME_RULE
+
 __all__ = [
     "Color",
     "Model",
@@ -78,10 +80,10 @@ RelativePath = Annotated[str, Field(min_length=1), AfterValidator(_relative_insi
 
 
 def _folder_safe(v: str) -> str:
-    if not v.replace("-", "").replace("_", "").replace(".", "").isalnum():
-        raise ValueError("expected letters, digits, '-', '_' or '.', since it names folders")
+    if NAME_PATTERN.fullmatch(v) is None:
+        raise ValueError(f"expected {NAME_RULE}, since it names folders")
     return v
 
 
 Name = Annotated[str, Field(min_length=1), AfterValidator(_folder_safe)]
-"""A name that is also a folder name: letters, digits, '-', '_', '.'."""
+"""A name that is also a folder name (`mhbench.names`): 1-64 of A-Z a-z 0-9 _ . -."""
