@@ -225,4 +225,5 @@ def test_names_follow_the_dataset_naming_rule_at_validation(field: str, value: s
         text = text.replace("  - name: cam0", f"  - name: '{value}'", 1)
     with pytest.raises(ScenarioError) as info:
         load_scenario(Path("smoke.yaml"), text=text)
-    assert f"{field}: " in str(info.value) and "1-64 characters from" in str(info.value)
+    limit = "1-200 characters from" if field == "name" else "1-64 characters from"
+    assert f"{field}: " in str(info.value) and limit in str(info.value)

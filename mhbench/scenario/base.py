@@ -8,7 +8,7 @@ from typing import Annotated
 
 from pydantic import AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field
 
-from mhbench.names import NAME_PATTERN, NAME_RULE
+from mhbench.names import FOLDER_NAME_PATTERN, FOLDER_NAME_RULE, NAME_PATTERN, NAME_RULE
 
 __all__ = [
     "Color",
@@ -17,6 +17,7 @@ __all__ = [
     "NonNegative",
     "Positive",
     "RelativePath",
+    "ScenarioName",
     "Seconds",
     "Vec2",
     "Vec3",
@@ -87,3 +88,13 @@ def _folder_safe(v: str) -> str:
 
 Name = Annotated[str, Field(min_length=1), AfterValidator(_folder_safe)]
 """A name that is also a folder name (`mhbench.names`): 1-64 of A-Z a-z 0-9 _ . -."""
+
+
+def _dataset_folder_safe(v: str) -> str:
+    if FOLDER_NAME_PATTERN.fullmatch(v) is None:
+        raise ValueError(f"expected {FOLDER_NAME_RULE}, since it names the dataset folder")
+    return v
+
+
+ScenarioName = Annotated[str, Field(min_length=1), AfterValidator(_dataset_folder_safe)]
+"""A scenario's name, which names its dataset folder (`mhbench.names`): up to 200."""

@@ -9,7 +9,7 @@ from typing import Any
 
 from pydantic import Field, field_validator, model_validator
 
-from mhbench.scenario.base import Model, Name, Positive
+from mhbench.scenario.base import Model, Positive, ScenarioName
 from mhbench.scenario.cameras import CameraSpec
 from mhbench.scenario.humans import Human
 from mhbench.scenario.lights import AreaLight, Light
@@ -62,7 +62,7 @@ class Scenario(Model):
     floor at z = 0, room centred on the origin.
     """
 
-    name: Name = Field(description="Scenario name (names the dataset folder).")
+    name: ScenarioName = Field(description="Scenario name (names the dataset folder).")
     description: str = Field("", description="Free text shown in reports.")
     extends: str | None = Field(
         None,
