@@ -227,3 +227,24 @@ def test_names_follow_the_dataset_naming_rule_at_validation(field: str, value: s
         load_scenario(Path("smoke.yaml"), text=text)
     limit = "1-200 characters from" if field == "name" else "1-64 characters from"
     assert f"{field}: " in str(info.value) and limit in str(info.value)
+
+
+@pytest.mark.parametrize(
+    ("entry", "expected"),
+    [
+        ("{type: flicker, start_s: 0.1, end_s: 0.9, rate_hz: 1.0e12}", "rate_hz"),
+        ("{type: random_levels, every_s: 1.0e-12}", "every_s"),
+    ],
+)
+def test_schedules_that_would_exhaust_memory_are_refused(entry: str, expected: str) -> None:
+    from pathlib import Path
+
+    from mhbench.scenario import ScenarioError, load_scenario
+
+    text = (
+        "name: s\nextends: smoke\nlights:\n"
+        f"  - {{type: point, position: [0, 0, 2.5], schedule: [{entry}]}}\n"
+    )
+    with pytest.raises(ScenarioError) as info:
+        load_scenario(Path("s.yaml"), text=text)
+    assert f"lights[0].schedule[0].{expected}: " in str(info.value)

@@ -74,13 +74,25 @@ class Saturate(Model):
     until_s: Seconds | None = Field(None, description="End, seconds; default: to the end.")
 
 
+MAX_FLICKER_HZ = 1000.0
+"""Fastest flicker: far above what any camera's frame rate resolves (mains flicker is
+100-120 Hz), and a bound on the switches a schedule holds (a 1e12 Hz flicker exhausted
+memory)."""
+MIN_LEVEL_INTERVAL_S = 0.001
+"""Shortest time between two random levels, for the same reason."""
+
+
 class Flicker(Model):
     """A square wave between the current factor and ``low`` at ``rate_hz`` in [start_s, end_s)."""
 
     type: Literal["flicker"] = "flicker"
     start_s: Seconds = Field(description="Start, seconds.")
     end_s: Seconds = Field(description="End, seconds.")
-    rate_hz: Positive = Field(4.0, description="Flicker frequency (full on/off cycles per second).")
+    rate_hz: Positive = Field(
+        4.0,
+        le=MAX_FLICKER_HZ,
+        description="Flicker frequency (full on/off cycles per second), at most 1000.",
+    )
     low: NonNegative = Field(0.1, description="Factor during the 'off' half of each cycle.")
 
     @model_validator(mode="after")
@@ -100,7 +112,11 @@ class RandomLevels(Model):
     type: Literal["random_levels"] = "random_levels"
     start_s: Seconds = Field(0.0, description="Start, seconds.")
     end_s: Seconds | None = Field(None, description="End, seconds; default: to the end.")
-    every_s: Positive = Field(0.5, description="Time between level changes, seconds.")
+    every_s: Positive = Field(
+        0.5,
+        ge=MIN_LEVEL_INTERVAL_S,
+        description="Time between level changes, seconds, at least 0.001.",
+    )
     low: Positive = Field(0.02, description="Smallest factor.")
     high: Positive = Field(8.0, description="Largest factor.")
 
