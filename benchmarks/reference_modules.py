@@ -59,6 +59,7 @@ import argparse
 import json
 import statistics
 import sys
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -630,7 +631,12 @@ def main() -> None:
 
     p = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     p.add_argument("--dataset", type=Path, help="dataset folder (default: render a clip)")
-    p.add_argument("--work", type=Path, default=Path("/tmp/mhbench-bench-reference"))
+    p.add_argument(
+        "--work",
+        type=Path,
+        default=Path(tempfile.gettempdir()) / "mhbench-bench-reference",
+        help="scratch folder for the rendered clip and runs",
+    )
     p.add_argument("--upscale", action="store_true", help="resize frames to 640x480")
     p.add_argument("--section", choices=(*SECTIONS, "all"), default="all")
     p.add_argument("--frames", type=int, default=12, help="frames to use from the dataset")

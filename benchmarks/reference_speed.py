@@ -36,7 +36,8 @@ from typing import Any
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from generate import Others, goal, machine, table, wait_quiet
 
-DEFAULT_DATASET = Path("/work/data/wb/paper-five-targets")
+DEFAULT_DATASET = Path("data/wb/paper-five-targets")
+"""Where `mhbench generate paper-five-targets --engine workbench -o data/wb` writes it."""
 GOALS_FPS = (15.0, 30.0)
 
 # cProfile fallback: the tracker's top-level calls, as (file suffix, function) -> module name
