@@ -145,7 +145,7 @@ def scenarios_family(
             typer.echo(f"{fam.name}  {fam.description}")
         return
     if spread is not None:
-        a, b = _frames(spread, "--spread") or (0, 1)
+        a, b = _frames(spread, "--spread")  # type: ignore[misc]
         typer.echo(spread_table(family_spread(name, range(a, b))), nl=False)
         return
     typer.echo(family_yaml(name, seed), nl=False)
@@ -385,7 +385,7 @@ def suite(
     every scenario, and write OUTPUT/leaderboard.md with means and bootstrap intervals."""
     import time
 
-    from mhbench.suite import get_suite, run_suite, write_leaderboard
+    from mhbench.suite import get_suite, run_suite
 
     if (tracker is None) == (tracker_cmd is None):
         raise MhbenchError(
@@ -406,9 +406,10 @@ def suite(
         timeout_s=timeout,
         threshold_m=threshold,
         blender=blender,
+        rank_by=rank_by,
         echo=typer.echo,
     )
-    board = write_leaderboard(output, rank_by)
+    board = output / "leaderboard.md"
     means = result.means()
     typer.echo(
         f"suite {chosen.name} [{result.label}, {result.protocol}]: "

@@ -243,10 +243,12 @@ def run_suite(
     timeout_s: float = 3600.0,
     threshold_m: float = 0.5,
     blender: Path | None = None,
+    rank_by: str = "MOTA",
     echo: Callable[[str], None] = print,
 ) -> SuiteRun:
     """Generate what is not cached, run the configuration on every scenario of ``suite``
-    under ``protocol``, write ``out_dir/runs/<configuration>/`` and the leaderboard.
+    under ``protocol``, write ``out_dir/runs/<configuration>/`` and the leaderboard
+    (`write_leaderboard`, ranked by ``rank_by``).
 
     A scenario whose run fails is listed in ``failed`` and left out of the means
     (the leaderboard says how many); the others still run.
@@ -257,6 +259,7 @@ def run_suite(
 
     if (tracker is None) == (tracker_cmd is None):
         raise UserInputError("give exactly one of a tracker name and a tracker command")
+    _check_rank_by(rank_by)
     params = dict(params or {})
     if tracker is not None:  # refuse unknown trackers, parameters, protocols before rendering
         check_protocol(protocol, type(load_tracker(tracker, **params)), tracker)
@@ -309,7 +312,7 @@ def run_suite(
     runs.mkdir(parents=True, exist_ok=True)
     blob = json.dumps(facts, indent=1, sort_keys=True, default=str, allow_nan=True) + "\n"
     atomic_write_bytes(runs / "suite.json", blob.encode())
-    write_leaderboard(out_dir)
+    write_leaderboard(out_dir, rank_by)
     return result
 
 
@@ -337,6 +340,13 @@ def _values(run: dict[str, Any], metric: str, scenarios: Sequence[str]) -> list[
     ]
 
 
+def _check_rank_by(rank_by: str) -> None:
+    if rank_by not in LEADERBOARD_METRICS:
+        raise UserInputError(
+            f"--rank-by {rank_by!r}: expected one of {', '.join(LEADERBOARD_METRICS)}"
+        )
+
+
 def leaderboard_tables(
     out_dir: Path, rank_by: str = "MOTA"
 ) -> list[tuple[tuple[str, str, bool], pd.DataFrame]]:
@@ -346,10 +356,7 @@ def leaderboard_tables(
     never ranked together."""
     from mhbench.metrics.bootstrap import mean_interval, paired_difference
 
-    if rank_by not in LEADERBOARD_METRICS:
-        raise UserInputError(
-            f"--rank-by {rank_by!r}: expected one of {', '.join(LEADERBOARD_METRICS)}"
-        )
+    _check_rank_by(rank_by)
     groups: dict[tuple[str, str, bool], list[dict[str, Any]]] = {}
     for run in load_suite_runs(out_dir):
         groups.setdefault((run["suite"], run["protocol"], bool(run["quick"])), []).append(run)

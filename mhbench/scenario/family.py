@@ -41,7 +41,7 @@ __all__ = [
 ]
 
 MAX_DRAWS = 25
-"""Draws tried per seed before a family gives up (none needed more than 3 in seeds 0-1999)."""
+"""Draws tried per seed before a family gives up."""
 
 _FPS = 15.0
 _RESOLUTION = (640, 480)
@@ -503,7 +503,8 @@ def spread_table(rows: list[dict[str, Any]]) -> str:
         f"| camera height, m | {numbers('camera_height_m')} |",
         f"| horizontal field of view, degrees | {numbers('hfov_deg')} |",
         f"| humans | {numbers('humans')} |",
-        f"| look-alike pairs (`same_as`) | {numbers('look_alike_pairs')} |",
+        f"| scenarios with a look-alike pair (`same_as`) "
+        f"| {sum(r['look_alike_pairs'] > 0 for r in rows)} |",
         f"| motions (humans) | {counts('motions')} |",
         f"| light events (scenarios without: {sum(not r['light_events'] for r in rows)}) "
         f"| {counts('light_events')} |",
