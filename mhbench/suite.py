@@ -49,7 +49,7 @@ __all__ = [
 
 DEV_SEEDS = range(0, 14)
 """Family seeds of the ``dev`` suite (tune here); seeds 0-999 are the dev range."""
-TEST_SEEDS = range(1000, 1010)
+TEST_SEEDS = range(1000, 1020)
 """Family seeds of the ``test`` suite (report here); seeds 1000-1999 are the test range."""
 PAPER_SCENARIOS = (
     "paper-five-targets",

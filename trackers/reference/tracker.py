@@ -42,26 +42,23 @@ and stops while fewer than ``min_cameras`` fit. ``background_update`` off
 keeps the old reference. docs/reference-tracker.md maps every step to the
 paper and gives the measured ablations per scenario.
 
-Ablations: ``detection_sigma_m=0`` (the paper's filter: detections only
-support targets), ``birth_scan=False``, ``flow="none"`` or ``w_flow=0`` (no
-flow), ``occlusion="off"`` (every view in frame weighs 1 and updates the
-appearance), ``appearance_rate=0`` (references frozen at detection),
-``foreground_cues=False``,
-``histogram_parts=1`` (the paper's single histogram), ``likelihood_form
-="paper_log"`` (Eq. 6 as printed), ``fusion="sum"`` (Eq. 9 as printed),
-``smoothing=1`` (no output smoothing).
+Two configurations (`presets`): ``preset="paper"`` is only what the paper
+describes, ``preset="extended"`` (the default) adds what helped on the
+``dev`` suite; a parameter left at None takes its preset's value, one given
+explicitly wins. docs/reference-tracker.md lists both, the readings where the
+paper is silent, and the measured figures with their commands.
 
-Measured (docs/reference-tracker.md has every dataset and ablation, with the
-commands): ``paper-five-targets`` rendered with Cycles at 640x480, defaults:
-MOTA 0.993, IDF1 0.996, no id switch, per-target error std 4-7 cm in x and y;
-16.6-17.8 frames/s on the two-core machine (``benchmarks/reference_speed.py``,
-docs/benchmarks.md).
+After each step ``module_seconds_`` holds the seconds per module and
+``frame_trace_`` the per-frame trace (lighting classes, rebuilding cameras,
+whether the scan ran, per target the cue distances and likelihoods) that the
+harness stores and the report's paper figures draw.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Mapping, Sequence
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -70,6 +67,8 @@ from mhbench.errors import UserInputError
 from mhbench.tracker import MultiViewFrame, SceneInfo, TrackedTarget, Tracker
 from mhbench.trackers.common.background import ForegroundParams
 
+from .presets import DEFAULT_TRACKER_RULES, PRESET_KEYS, resolve_preset
+
 __all__ = ["DEFAULT_TRACKER_RULES", "ReferenceTracker"]
 
 _FG = ForegroundParams()  # the fg_* parameters' defaults
@@ -77,25 +76,14 @@ _FG = ForegroundParams()  # the fg_* parameters' defaults
 _OCCLUSION = ("hull", "obb", "aabb", "off")
 _PLATES = ("initial", "all")
 
-DEFAULT_TRACKER_RULES: dict[str, tuple[float, float]] = {
-    "good/good": (0.8, 0.2),
-    "good/bad": (0.8, 0.2),
-    "bad/good": (0.3, 0.7),
-    "bad/bad": (0.0, 0.0),
-}
-"""The tracker's rule bank (``fusion_rules=None``): Fig. 8's classes with the good/good
-and bad/good weights of the filter benchmark (flow alone pulls a filter off its target);
-good/bad keeps the flow cue's small weight (for a slow target its "no motion" still
-helps: colour only there cost MOTA 0.055 and 0.079 on the Cycles paper-five-targets and
-paper-lighting-fusion renders, gained 0.011 on paper-light-change); both cues bad
-declares the target lost (§4.4)."""
-
 
 class ReferenceTracker(Tracker):
     """The paper's real-time 3D multiple-human tracker (Nair et al. 2012).
 
-    Parameters (metres, seconds, pixels):
+    Parameters (metres, seconds, pixels). Those marked *preset* default to None:
+    the value of ``preset`` (``"paper"`` or ``"extended"``, `presets.PRESETS`).
 
+    - ``preset``: the configuration the *preset* parameters come from.
     - ``particles``: the global particle budget, shared evenly (§3);
       ``seed``: seed of every random choice.
     - ``box_width_m``, ``box_depth_m``, ``box_height_m``: the target box
@@ -110,7 +98,7 @@ class ReferenceTracker(Tracker):
       that went n frames with detection suspended (§4.3) since its last
       matched detection is matched within ``gate_m + reacquire_mps * n / fps``,
       and one matched farther than ``gate_m`` restarts around its detection
-      under the same id; 0 keeps the gate fixed. Not in the paper: after a
+      under the same id; 0 keeps the gate fixed. *preset*; not in the paper: after a
       light change every camera rebuilds its background at once, the scan
       is off for up to a second or two and filters on colour and flow alone
       drift from their person. Frames in which the scan runs but misses the
@@ -119,9 +107,7 @@ class ReferenceTracker(Tracker):
     - ``detection_sigma_m``: a filter's matched detection (matched to its
       prediction within ``gate_m``) weighs its particles by a floor Gaussian
       of this std, next to the colour and flow cues; 0 is the paper's filter
-      (detections only support targets). Not in the paper: it brings the
-      worst per-target error std on paper-five-targets 640x480 from 16-18 cm to
-      6-7 cm (docs/reference-tracker.md).
+      (detections only support targets). *preset*; not in the paper.
       ``duplicate_m``: two filters closer than this are one person (see
       `_duplicates`). ``birth_scan``: newcomers come from a second scan with
       the tracked targets' regions explained (§3.1.2 "cells taken by
@@ -129,7 +115,7 @@ class ReferenceTracker(Tracker):
       ``legs_threshold``, ``legs_band_m``: a camera counts for a floor cell in
       the scan only while the slice ``legs_band_m`` of its box (0.45-0.9 m:
       thighs, above a desk) is also this much foreground, or not in view; 0 is
-      off. Not in the paper: foreground hanging in the air (a robot arm's
+      off. *preset*; not in the paper: foreground hanging in the air (a robot arm's
       links) fills the boxes of the cells its lines of sight cross in their
       upper part only (`common.detection.detect_on_floor`). ``keep_out``:
       floor polygons ``[[[x, y], ...], ...]`` (metres) where no target is
@@ -137,19 +123,20 @@ class ReferenceTracker(Tracker):
     - ``flow``: ``dis``, ``farneback`` or ``none``; ``flow_scale``: its
       resolution (`preprocess.FlowConfig`).
     - ``histogram_bins``: (hue, saturation) bins; ``histogram_parts``: bands
-      per region; ``histogram_scale``: grid of the histograms and motion
+      per region (*preset*, 1 in the paper); ``histogram_scale``: grid of the histograms and motion
       integrals; ``foreground_cues``: histograms and flow means over
       foreground pixels (background in one extra bin).
     - ``appearance_rate``: reference update rate; ``min_visible``: visible
       fraction a view needs to update a reference or give the first one.
     - ``occlusion``: region of the occlusion test (``hull``, ``obb``,
-      ``aabb``) or ``off``.
-    - ``colour_lambda``, ``flow_lambda``, ``likelihood_form``, ``fusion``:
-      `likelihood.LikelihoodConfig`; ``w_colour``, ``w_flow``: fixed Eq. 9
+      ``aabb``) or ``off`` (*preset*, ``obb`` in the paper, Eq. 3).
+    - ``colour_lambda``, ``flow_lambda``, ``likelihood_form``, ``fusion``
+      (*preset*, ``sum`` in the paper): `likelihood.LikelihoodConfig`; ``w_colour``, ``w_flow``: fixed Eq. 9
       weights when ``rule_fusion`` is off.
     - ``rule_fusion``: the §4.4 rule bank on; ``fusion_rules``: the bank,
       ``{"good/good": [w_colour, w_flow], "good/bad": ..., "bad/good": ...,
-      "bad/bad": ...}`` or None (`DEFAULT_TRACKER_RULES`); ``lost_redetect``:
+      "bad/bad": ...}`` (*preset*: Fig. 8's `fusion.DEFAULT_RULES` in the paper,
+      `presets.DEFAULT_TRACKER_RULES` extended); ``lost_redetect``:
       a target with both cues bad restarts at its next detection (else it
       keeps the colour cue); ``lighting_model``: None (lighting not
       classified: colour always usable), ``"default"`` (the shipped model)
@@ -157,7 +144,7 @@ class ReferenceTracker(Tracker):
       ``flow_min_angle_deg``: the flow usability rule.
     - ``background_update``: rebuild a camera's background on a light change
       (§4.3); ``retake_appearance``: a camera's rebuild also drops every
-      target's reference histogram in that camera, retaken from the next
+      target's reference histogram in that camera (*preset*), retaken from the next
       unoccluded view (the old one describes the target under the old light;
       not in the paper, which keeps updating it at ``appearance_rate``);
       ``background_plates``: ``"initial"`` (only the plate of the
@@ -166,9 +153,12 @@ class ReferenceTracker(Tracker):
       ``light_confirm``: frames a new class must last; ``rebuild_margin_m``:
       growth of the target boxes for the regions and local masks;
       ``rebuild_max_s``: longest rebuild; ``rebuild_refresh``: retake every
-      free pixel each frame of a rebuild (`BackgroundRebuilder`);
-      ``max_foreground``: foreground
-      share above which a camera's reference no longer fits the light.
+      free pixel each frame of a rebuild (`BackgroundRebuilder`; *preset*, not in
+      the paper); ``relight``: keep out of a rebuild what differs from the
+      previous empty background relit to the new light, and fill a timed-out
+      rebuild from it (*preset*, not in the paper); ``max_foreground``:
+      foreground share above which a camera's reference no longer fits the
+      light and is rebuilt (*preset*; 1: off, the paper).
     - ``accel_std``: CWNA acceleration noise in x and y, m/s²; ``smoothing``:
       exponential smoothing factor of the output, 1 = none.
     - ``fg_*``, ``n_median_frames``: the foreground test
@@ -179,6 +169,7 @@ class ReferenceTracker(Tracker):
 
     def __init__(
         self,
+        preset: str = "extended",
         particles: int = 1000,
         seed: int = 0,
         box_width_m: float = 0.45,
@@ -194,34 +185,34 @@ class ReferenceTracker(Tracker):
         explain_scale: float = 1.6,
         min_free: float = 0.4,
         gate_m: float = 0.6,
-        reacquire_mps: float = 1.0,
-        detection_sigma_m: float = 0.2,
+        reacquire_mps: float | None = None,
+        detection_sigma_m: float | None = None,
         duplicate_m: float = 0.3,
         birth_scan: bool = True,
         keep_out: Sequence[Sequence[Sequence[float]]] = (),
-        legs_threshold: float = 0.2,
+        legs_threshold: float | None = None,
         legs_band_m: tuple[float, float] = (0.45, 0.9),
         n_init: int = 3,
         max_misses: int = 10,
         flow: str = "dis",
         flow_scale: float = 0.5,
         histogram_bins: tuple[int, int] = (10, 10),
-        histogram_parts: int = 2,
+        histogram_parts: int | None = None,
         histogram_scale: float = 0.25,
         foreground_cues: bool = True,
         appearance_rate: float = 0.05,
         min_visible: float = 0.9,
-        occlusion: str = "hull",
+        occlusion: str | None = None,
         colour_lambda: float = 0.1,
         flow_lambda: float = 0.04,
         likelihood_form: str = "gaussian",
-        fusion: str = "product",
+        fusion: str | None = None,
         w_colour: float = 0.8,
         w_flow: float = 0.2,
         rule_fusion: bool = True,
         fusion_rules: Mapping[str, Sequence[float]] | None = None,
         lost_redetect: bool = True,
-        retake_appearance: bool = True,
+        retake_appearance: bool | None = None,
         lighting_model: str | None = "default",
         flow_min_speed: float = 0.2,
         flow_min_distance: float = 0.8,
@@ -232,8 +223,9 @@ class ReferenceTracker(Tracker):
         light_confirm: int = 2,
         rebuild_margin_m: float = 0.15,
         rebuild_max_s: float = 1.0,
-        rebuild_refresh: bool = True,
-        max_foreground: float = 0.25,
+        rebuild_refresh: bool | None = None,
+        relight: bool | None = None,
+        max_foreground: float | None = None,
         accel_std: float = 5.0,
         smoothing: float = 1.0,
         fg_min_difference: float = _FG.min_difference,
@@ -245,6 +237,7 @@ class ReferenceTracker(Tracker):
         fg_close_px: int = _FG.close_px,
         n_median_frames: int = 25,
     ) -> None:
+        self.preset = preset
         self.particles = particles
         self.seed = seed
         self.box_width_m = box_width_m
@@ -299,6 +292,7 @@ class ReferenceTracker(Tracker):
         self.rebuild_margin_m = rebuild_margin_m
         self.rebuild_max_s = rebuild_max_s
         self.rebuild_refresh = rebuild_refresh
+        self.relight = relight
         self.max_foreground = max_foreground
         self.accel_std = accel_std
         self.smoothing = smoothing
@@ -315,11 +309,11 @@ class ReferenceTracker(Tracker):
 
     def _check_params(self) -> None:
         where = "reference tracker"
-        if self.occlusion not in _OCCLUSION:
-            hint = " (the string 'off', not False)" if isinstance(self.occlusion, bool) else ""
+        if self.p_.occlusion not in _OCCLUSION:
+            hint = " (the string 'off', not False)" if isinstance(self.p_.occlusion, bool) else ""
             raise UserInputError(
                 f"{where}: occlusion must be one of {', '.join(_OCCLUSION)}, "
-                f"got {self.occlusion!r}{hint}"
+                f"got {self.p_.occlusion!r}{hint}"
             )
         for name in ("n_init", "max_misses", "min_cameras"):
             value = getattr(self, name)
@@ -330,15 +324,15 @@ class ReferenceTracker(Tracker):
             if not (isinstance(value, int | float) and np.isfinite(value) and value > 0):
                 raise UserInputError(f"{where}: {name} must be a positive number, got {value!r}")
         for name in ("detection_sigma_m", "reacquire_mps"):
-            value = getattr(self, name)
+            value = getattr(self.p_, name)
             if not (isinstance(value, int | float) and np.isfinite(value) and value >= 0):
                 raise UserInputError(
                     f"{where}: {name} must be a number >= 0 (0: off), got {value!r}"
                 )
-        legs = self.legs_threshold
+        legs = self.p_.legs_threshold
         if isinstance(legs, bool) or not (isinstance(legs, int | float) and 0.0 <= legs <= 1.0):
             raise UserInputError(
-                f"{where}: legs_threshold must be in [0, 1] (0: off), got {self.legs_threshold!r}"
+                f"{where}: legs_threshold must be in [0, 1] (0: off), got {self.p_.legs_threshold!r}"
             )
         band = self.legs_band_m
         if not (
@@ -364,9 +358,9 @@ class ReferenceTracker(Tracker):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise UserInputError(f"{where}: {name} must be an int >= 1, got {value!r}")
-        if not 0.0 < self.max_foreground <= 1.0:
+        if not 0.0 < self.p_.max_foreground <= 1.0:
             raise UserInputError(
-                f"{where}: max_foreground must be in (0, 1], got {self.max_foreground!r}"
+                f"{where}: max_foreground must be in (0, 1], got {self.p_.max_foreground!r}"
             )
         for name in ("rebuild_margin_m", "rebuild_max_s"):
             value = getattr(self, name)
@@ -399,7 +393,7 @@ class ReferenceTracker(Tracker):
         """The §4.4 rule bank: ``fusion_rules`` or `DEFAULT_TRACKER_RULES`, validated."""
         from .fusion import FusionRules
 
-        rules = DEFAULT_TRACKER_RULES if self.fusion_rules is None else self.fusion_rules
+        rules = self.p_.fusion_rules
         if not isinstance(rules, Mapping):
             raise UserInputError(
                 "reference tracker: fusion_rules must be a mapping like "
@@ -429,6 +423,8 @@ class ReferenceTracker(Tracker):
 
         from . import appearance, likelihood, occlusion, particle_filter, preprocess
 
+        given = {k: getattr(self, k) for k in PRESET_KEYS}
+        self.p_ = SimpleNamespace(**resolve_preset(self.preset, given))
         self._check_params()
         self.rules_ = self._rules()
         if not scene.tracking_area:
@@ -455,12 +451,20 @@ class ReferenceTracker(Tracker):
         self.projection_ = project_grid(self.grid_, box, cams, self.min_in_view)
         self.explained_ = project_grid(self.grid_, wide, cams, 0.0)
         legs = None
-        if self.legs_threshold > 0:
+        if self.p_.legs_threshold > 0:
             low, high = self.legs_band_m
             band = BoxModel(self.detect_box_m, self.detect_box_m, high - low, lift_m=low)
             legs = project_grid(self.grid_, band, cams, self.min_in_view)
-        self.scan_ = DetectionScan.from_attributes(
-            self, self.projection_, self.grid_, self.explained_, legs
+        self.scan_ = DetectionScan(
+            self.projection_,
+            self.grid_,
+            self.occupancy_threshold,
+            self.min_cameras,
+            self.min_separation_m,
+            self.explained_,
+            self.min_free,
+            legs,
+            self.p_.legs_threshold if legs is not None else 0.0,
         )
         self.keep_out_ = self._keep_out_zones()
         fg = ForegroundParams.from_attributes(self)
@@ -481,17 +485,17 @@ class ReferenceTracker(Tracker):
         )
         h_bins, s_bins = self.histogram_bins
         self.hist_ = appearance.HistogramConfig(
-            h_bins=h_bins, s_bins=s_bins, scale=self.histogram_scale, parts=self.histogram_parts
+            h_bins=h_bins, s_bins=s_bins, scale=self.histogram_scale, parts=self.p_.histogram_parts
         )
         self.occlusion_ = occlusion.OcclusionConfig(
-            region="hull" if self.occlusion == "off" else self.occlusion
+            region="hull" if self.p_.occlusion == "off" else self.p_.occlusion
         )
         self.likelihood_ = likelihood.LikelihoodConfig(
             colour_lambda=self.colour_lambda,
             flow_lambda=self.flow_lambda,
             form=self.likelihood_form,
-            fusion=self.fusion,
-            occlusion_weighting=self.occlusion != "off",
+            fusion=self.p_.fusion,
+            occlusion_weighting=self.p_.occlusion != "off",
         )
         self.bank_ = particle_filter.ParticleBank(
             self.particles, particle_filter.CwnaMotion((self.accel_std, self.accel_std, 0.0))
@@ -523,13 +527,15 @@ class ReferenceTracker(Tracker):
 
         self.light_classes_: list[str] | None = None
         self.light_detector_ = LightChangeDetector(confirm=self.light_confirm)
-        self.rebuilders_ = [BackgroundRebuilder(self.rebuild_refresh) for _ in cams]
+        self.rebuilders_ = [BackgroundRebuilder(self.p_.rebuild_refresh) for _ in cams]
         self.rebuild_frames_ = np.zeros(len(cams), dtype=np.int64)
         self.known_background_: list[np.ndarray | None] = [None] * len(cams)
         self.relit_: list[np.ndarray | None] = [None] * len(cams)
         self.frames_seen_ = 0
         self.lost_ = np.zeros(0, dtype=bool)
         self.module_seconds_: dict[str, float] = {}
+        self.frame_trace_: dict[str, Any] | None = None
+        self.target_trace_: list[dict[str, Any]] = []
 
     # ---- per frame
 
@@ -570,7 +576,7 @@ class ReferenceTracker(Tracker):
         # a camera whose mask is mostly foreground sees a light its reference does not
         # fit (a change the classifier missed, a flicker): with background_update on it
         # rebuilds like on a class change; either way it sits the detection scan out
-        unfit = np.array([m is not None and m.mean() > self.max_foreground for m in masks])
+        unfit = np.array([m is not None and m.mean() > self.p_.max_foreground for m in masks])
         if self.background_update and unfit.any():
             occupied = self._target_regions(images, self.rebuild_margin_m)
             for c in np.flatnonzero(unfit):
@@ -610,6 +616,12 @@ class ReferenceTracker(Tracker):
             )
             t = self._tick("detection", t)
         estimate, matches = self._track(cues, det)
+        self.frame_trace_ = {
+            "light_classes": self.light_classes_,
+            "rebuilding": [bool(b) for b in rebuilding | unfit],
+            "scan": det is not None,
+            "targets": self.target_trace_,
+        }
         t = time.perf_counter()
         if rebuilding.any():
             self._rebuild(images)
@@ -718,10 +730,10 @@ class ReferenceTracker(Tracker):
     def _start_rebuild(self, c: int, image: np.ndarray, occupied: np.ndarray) -> None:
         """Eq. 12-13 in camera ``c``; ``occupied`` also takes what differs from the
         relit previous background (`_relit`): people no filter covers yet."""
-        self.relit_[c] = self._relit(c, image, occupied)
+        self.relit_[c] = self._relit(c, image, occupied) if self.p_.relight else None
         self.rebuilders_[c].start(image, occupied | self._unexplained(c, image))
         self.rebuild_frames_[c] = 0
-        if self.retake_appearance:  # the references in this camera are of the old light
+        if self.p_.retake_appearance:  # the references in this camera are of the old light
             self.valid_[:, c] = False
 
     def _relit(self, c: int, image: np.ndarray, occupied: np.ndarray) -> np.ndarray | None:
@@ -815,7 +827,7 @@ class ReferenceTracker(Tracker):
         if det is None:
             self.blind_ += 1
             return np.zeros((0, 2), dtype=np.int64), False
-        gate = self.gate_m + self.reacquire_mps * self.dt_ * self.blind_
+        gate = self.gate_m + self.p_.reacquire_mps * self.dt_ * self.blind_
         matches = associate(predicted[:, :2], det.xy, gate).matches
         self.blind_[matches[:, 0]] = 0
         far = np.hypot(*(predicted[matches[:, 0], :2] - det.xy[matches[:, 1]]).T) > self.gate_m
@@ -845,6 +857,7 @@ class ReferenceTracker(Tracker):
         bank = self.bank_
         no_matches = np.zeros((0, 2), dtype=np.int64)
         if not bank.ids:
+            self.target_trace_ = []
             return np.zeros((0, 6)), no_matches
         t = time.perf_counter()
         bank.predict(self.dt_, self.rng_)
@@ -877,6 +890,8 @@ class ReferenceTracker(Tracker):
         # (a few centimetres away) cost 0.015 in MOTA on paper-five-targets
         seen = self._occlusion(estimate[:, :3])
         t = self._tick("occlusion", t)
+        self.target_trace_ = self._trace_targets(cues, estimate, seen, w_colour, w_flow)
+        t = self._tick("trace", t)
         observed = self._histograms(cues, seen.rects)
         self.reference_, self.valid_ = update_references(
             self.reference_,
@@ -889,17 +904,91 @@ class ReferenceTracker(Tracker):
         self._tick("appearance", t)
         return estimate, matches
 
+    def _trace_targets(
+        self,
+        cues: list[Any],
+        estimate: np.ndarray,
+        seen: Any,
+        w_colour: np.ndarray,
+        w_flow: np.ndarray,
+    ) -> list[dict[str, Any]]:
+        """Per target at its estimate (T, 6), for ``frame_trace_``: the Eq. 5 and Eq. 7
+        distances (means over the views, weighed like the likelihood), the Eq. 6 and
+        Eq. 8 log-likelihoods, Eq. 9 with this frame's weights (``log_fused``) and with
+        the fixed ``w_colour``, ``w_flow`` (``log_fixed``, "without fusion"); None for
+        a cue that is not computed. ``seen``: the occlusion test at the estimates."""
+        from .likelihood import evaluate, fuse, view_weights
+
+        res = evaluate(
+            self.cameras_,
+            cues,
+            estimate[:, None, :],
+            self.size_,
+            self.reference_,
+            self.valid_,
+            seen,
+            self.dt_,
+            self.likelihood_,
+            w_colour=1.0,
+            w_flow=1.0,
+        )
+        views = view_weights(seen, self.likelihood_.occlusion_weighting)
+
+        def mean(d: np.ndarray | None, w: np.ndarray) -> list[float | None]:
+            if d is None:
+                return [None] * len(estimate)
+            d, w = d[:, 0, :], np.where(np.isfinite(d[:, 0, :]), w, 0.0)
+            total = w.sum(axis=1)
+            value = np.where(w > 0, d, 0.0).sum(axis=1) / np.maximum(total, 1e-12)
+            return [float(v) if n > 0 else None for v, n in zip(value, total, strict=True)]
+
+        def column(a: np.ndarray | None) -> list[float | None]:
+            return [None] * len(estimate) if a is None else [float(v) for v in a[:, 0]]
+
+        lc, lf = res.log_colour, res.log_flow
+        fused = fuse(lc, lf, w_colour, w_flow, self.likelihood_.fusion)
+        fixed = fuse(lc, lf, float(self.w_colour), float(self.w_flow), self.likelihood_.fusion)
+        rows = zip(
+            self.bank_.ids,
+            mean(res.colour_distance, views * self.valid_),
+            mean(res.flow_distance, views),
+            column(lc),
+            column(lf),
+            column(fused),
+            column(fixed),
+            w_colour,
+            w_flow,
+            self.lost_,
+            strict=True,
+        )
+        keys = [
+            "id",
+            "colour_distance",
+            "flow_distance",
+            "log_colour",
+            "log_flow",
+            "log_fused",
+            "log_fixed",
+            "w_colour",
+            "w_flow",
+            "lost",
+        ]
+        return [
+            dict(zip(keys, (int(i), *values, float(wc), float(wf), bool(lost)), strict=True))
+            for i, *values, wc, wf, lost in rows
+        ]
+
     def _detection_log_likelihood(self, matches: np.ndarray, det: Any) -> np.ndarray | float:
         """(T, n) log-likelihood of each particle given its filter's matched detection:
         an isotropic floor Gaussian of std ``detection_sigma_m`` around the detection
         (0 for unmatched filters; 0 everywhere with ``detection_sigma_m`` = 0)."""
-        if not self.detection_sigma_m or not len(matches):
+        if not self.p_.detection_sigma_m or not len(matches):
             return 0.0
         states = self.bank_.states
         out = np.zeros(states.shape[:2])
         k, d = matches[:, 0], matches[:, 1]
         diff = states[k, :, :2] - det.xy[d][:, None, :]
-        out[k] = -0.5 * (diff**2).sum(axis=2) / self.detection_sigma_m**2
+        out[k] = -0.5 * (diff**2).sum(axis=2) / self.p_.detection_sigma_m**2
         return out
 
     def _duplicates(self, estimate: np.ndarray, matches: np.ndarray) -> np.ndarray:
@@ -927,7 +1016,7 @@ class ReferenceTracker(Tracker):
 
     def _visible(self, occ: Any) -> np.ndarray:
         """(T, C) visible fraction, or 1 in every view in frame with the occlusion test off."""
-        if self.occlusion == "off":
+        if self.p_.occlusion == "off":
             return (occ.in_frame_fraction > 0.0).astype(np.float64)
         return occ.visible_fraction
 
