@@ -595,6 +595,22 @@ def report(
     build_report(results, output, open_browser=open_, serve=serve, port=port, echo=typer.echo)
 
 
+@app.command("paper-figures")
+def paper_figures(
+    run: Annotated[Path, typer.Argument(help="A run folder (with results.json).")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Folder to write into.")],
+) -> None:
+    """Draw the paper's Fig. 12, 13 and 14 of a run as SVG files; print each file written
+    and why a figure is left out."""
+    from mhbench.reports.plot_paper import write_paper_figures
+
+    files, notes = write_paper_figures(run, output)
+    for f in files:
+        typer.echo(str(f))
+    for note in notes:
+        typer.echo(note, err=True)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``mhbench`` console script; returns the exit status."""
     try:

@@ -318,7 +318,14 @@ def run_tracker_command(
     return out_dir / "predictions.csv"
 
 
-RESULT_FILES = ("predictions.csv", "run.json", "results.json", "summary.csv", "failure.json")
+RESULT_FILES = (
+    "predictions.csv",
+    "run.json",
+    "trace.jsonl",
+    "results.json",
+    "summary.csv",
+    "failure.json",
+)
 """What `evaluate_run` writes into a run folder (and removes first)."""
 
 

@@ -12,7 +12,10 @@ as failed instead of taking the evaluation down with it.
 A tracker may report where its time goes: after each ``step``, a
 ``module_seconds_`` attribute (dict of module name -> seconds spent in it
 during that step) is collected into ``run.json`` as ``module_seconds``
-(module -> seconds per frame, NaN where the module did not report).
+(module -> seconds per frame, NaN where the module did not report). It may
+also set ``frame_trace_``, a JSON-serialisable dict of what its modules saw
+in that step (or None); the traces go into ``trace.jsonl``, a line per frame
+(`TRACE_FILE`; the keys the report draws: `mhbench.frame_trace`).
 """
 
 from __future__ import annotations
@@ -36,6 +39,7 @@ from mhbench.tracker import SceneInfo, Tracker
 from mhbench.view import PublicView
 
 __all__ = [
+    "TRACE_FILE",
     "RunResult",
     "Track",
     "TrackerFailed",
@@ -47,6 +51,11 @@ __all__ = [
 
 PREFETCH = 2
 """Frames decoded ahead of the tracker."""
+
+TRACE_FILE = "trace.jsonl"
+"""The per-frame traces of a run: ``{"frame": i, "trace": {...} or null}`` a line, every
+frame in order, keys sorted, compact, non-finite numbers as null; written only when the
+tracker set ``frame_trace_`` at least once."""
 
 
 class TrackerFailed(MhbenchError):
@@ -126,12 +135,16 @@ def _prefetch(view: PublicView) -> Iterator[MultiViewFrame]:
 class Track:
     """What a tracker made of a public view: ``predictions`` (frame, target_id, x, y, z
     [, confidence]; metres, world frame), ``step_seconds`` (n_frames,) wall time of each
-    ``step``, the modules' seconds per frame when it reports them, its parameters."""
+    ``step``, the modules' seconds per frame when it reports them, its parameters, and
+    its per-frame traces when it sets ``frame_trace_``."""
 
     predictions: pd.DataFrame
     step_seconds: tuple[float, ...]
     module_seconds: dict[str, tuple[float, ...]] | None
     params: dict
+    frame_traces: tuple[str, ...] | None = None
+    """(n_frames,) each frame's line of `TRACE_FILE` (its ``frame_trace_`` as JSON, null
+    where it was None); None when the tracker never set one."""
 
 
 def tracker_label(tracker: Tracker) -> str:
@@ -154,6 +167,8 @@ def track_view(tracker: Tracker, view: str | Path, progress: bool = False) -> Tr
     rows: list[tuple[int, int, float, float, float, float]] = []
     seconds: list[float] = []
     modules: dict[str, list[float]] = {}
+    traces: list[str] = []
+    traced = False
     for frame in _with_progress(_prefetch(pv), pv.n_frames, label, progress):
         t0 = time.perf_counter()
         try:
@@ -169,6 +184,10 @@ def track_view(tracker: Tracker, view: str | Path, progress: bool = False) -> Tr
             column.append(float(value))
         for column in modules.values():
             column.extend([float("nan")] * (len(seconds) - len(column)))
+        trace = getattr(tracker, "frame_trace_", None)
+        traced = traced or trace is not None
+        text = _trace_json(trace, label, frame.index)
+        traces.append(f'{{"frame":{frame.index},"trace":{text}}}')
         rows.extend(
             (
                 frame.index,
@@ -188,7 +207,40 @@ def track_view(tracker: Tracker, view: str | Path, progress: bool = False) -> Tr
         step_seconds=tuple(seconds),
         module_seconds={k: tuple(v) for k, v in modules.items()} if modules else None,
         params=tracker.get_params(),
+        frame_traces=tuple(traces) if traced else None,
     )
+
+
+def _plain(value: object) -> object:
+    """``value`` with numpy scalars and arrays as Python ones, tuples as lists and
+    non-finite floats as None (JSON has no NaN)."""
+    if isinstance(value, np.ndarray):
+        value = value.tolist()
+    elif isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float):
+        return value if np.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _trace_json(trace: object, label: str, frame: int) -> str:
+    """The ``frame_trace_`` of one step as compact JSON with sorted keys; raises
+    `TrackerFailed` when it is neither None nor a JSON-serialisable dict."""
+    if trace is not None and not isinstance(trace, dict):
+        raise TrackerFailed(
+            f"tracker {label!r} set frame_trace_ to a {type(trace).__name__}, expected a "
+            f"dict or None (at frame {frame})"
+        )
+    try:
+        return json.dumps(_plain(trace), sort_keys=True, separators=(",", ":"), allow_nan=False)
+    except (TypeError, ValueError) as exc:
+        raise TrackerFailed(
+            f"tracker {label!r} set a frame_trace_ that is not JSON ({exc}) (at frame {frame})"
+        ) from None
 
 
 def _start(
@@ -206,12 +258,16 @@ def _start(
 def _finish(
     ds: Dataset, out: Path, label: str, track: Track, protocol: str, suite: str | None
 ) -> RunResult:
-    """Write predictions.csv and run.json of ``track`` into ``out``."""
+    """Write predictions.csv, trace.jsonl (when the tracker traced) and run.json of
+    ``track`` into ``out``."""
     import hashlib
 
     from mhbench import __version__
 
     write_predictions(track.predictions, out / "predictions.csv")
+    if track.frame_traces is not None:
+        lines = "".join(f"{line}\n" for line in track.frame_traces)
+        atomic_write_bytes(out / TRACE_FILE, lines.encode())
     result = RunResult(
         tracker=label,
         params=track.params,
@@ -253,7 +309,7 @@ def run_tracker(
     return _finish(ds, out, tracker_label(tracker), track, protocol, suite)
 
 
-RUN_FILES = ("predictions.csv", "run.json")
+RUN_FILES = ("predictions.csv", "run.json", TRACE_FILE)
 """What a run writes into its folder."""
 
 

@@ -21,7 +21,17 @@ from mhbench.reports.summary import text_of
 if TYPE_CHECKING:
     import jinja2
 
-__all__ = ["Entry", "environment", "slug", "sort_key", "write_page"]
+__all__ = ["Entry", "Plot", "environment", "slug", "sort_key", "write_page"]
+
+
+@dataclass(frozen=True)
+class Plot:
+    """A figure on a page: ``file`` relative to the page, ``caption`` says what it shows."""
+
+    anchor: str
+    title: str
+    file: str
+    caption: str
 
 
 @dataclass(frozen=True, eq=False)

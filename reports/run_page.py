@@ -2,17 +2,17 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 from mhbench.reports.keyframes import select_key_frames, write_thumbnails
 from mhbench.reports.leaderboard import params_text
 from mhbench.reports.plot_map import map_figure
+from mhbench.reports.plot_paper import paper_plots
 from mhbench.reports.plot_runtime import runtime_figure
 from mhbench.reports.plot_timelines import lighting_figure, occlusion_figure
 from mhbench.reports.plot_trajectories import Series, trajectory_figure
-from mhbench.reports.render import Entry, write_page
+from mhbench.reports.render import Entry, Plot, write_page
 from mhbench.reports.sections import light_changes, recoveries
 from mhbench.reports.summary import axis_rows, condition_table, fact_rows, metric_groups
 from mhbench.reports.tracks import RunTracks
@@ -23,16 +23,6 @@ if TYPE_CHECKING:
 __all__ = ["Plot", "write_run_page"]
 
 MAX_SWITCH_ROWS = 50
-
-
-@dataclass(frozen=True)
-class Plot:
-    """A figure on a page: ``file`` relative to the page, ``caption`` says what it shows."""
-
-    anchor: str
-    title: str
-    file: str
-    caption: str
 
 
 def _plots(entry: Entry, tracks: RunTracks | None, out: Path) -> list[Plot]:
@@ -135,6 +125,10 @@ def write_run_page(
         key_frames = write_thumbnails(scene, tracks, chosen, out)
     switches = list(tracks.id_switches) if tracks is not None else []
     condition_header, condition_rows = condition_table(run)
+    plots = _plots(entry, tracks, out)
+    paper, paper_notes = paper_plots(run, scene, tracks, out)
+    at = next((i for i, p in enumerate(plots) if p.anchor == "runtime"), len(plots))
+    plots[at:at] = paper  # the paper's figures after the timelines, before the runtime
     write_page(
         env,
         "run.html",
@@ -145,8 +139,8 @@ def write_run_page(
         facts=fact_rows(run, entry.scenario),
         groups=metric_groups(run),
         axis_rows=axis_rows(run),
-        plots=_plots(entry, tracks, out),
-        notes=_notes(entry, tracks),
+        plots=plots,
+        notes=_notes(entry, tracks) + paper_notes,
         key_frames=key_frames,
         fps=scene.fps if scene is not None else None,
         switches=switches[:MAX_SWITCH_ROWS],

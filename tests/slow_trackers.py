@@ -67,3 +67,28 @@ class Profiled(_Stateless):
         if frame.index >= 1:
             self.module_seconds_["fuse"] = 0.25
         return []
+
+
+class Traced(_Stateless):
+    """Sets ``frame_trace_`` from frame 1 on (numpy values, a NaN, keys out of order);
+    ``bad`` sets a trace that is not a dict at frame 1."""
+
+    name = "traced"
+
+    def __init__(self, bad: bool = False) -> None:
+        self.bad = bad
+
+    def step(self, frame: MultiViewFrame) -> list[TrackedTarget]:
+        import numpy as np
+
+        if frame.index == 0:
+            self.frame_trace_ = None
+        elif self.bad:
+            self.frame_trace_ = [1, 2]
+        else:
+            self.frame_trace_ = {
+                "scan": frame.index == 2,
+                "rebuilding": np.array([True, False]),
+                "targets": [{"id": 4, "colour_distance": np.float32(0.5), "log_flow": np.nan}],
+            }
+        return [TrackedTarget(4, 0.0, 0.0, 0.9)]

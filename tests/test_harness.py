@@ -6,7 +6,7 @@ import json
 from pathlib import Path
 
 import pytest
-from slow_trackers import Dying, Hanging, Profiled, Raising
+from slow_trackers import Dying, Hanging, Profiled, Raising, Traced
 from tiny_dataset import N_FRAMES, write_dataset
 
 from mhbench.dataset import Dataset, read_predictions
@@ -114,3 +114,43 @@ def test_module_seconds_are_collected_per_frame(tmp_path: Path) -> None:
     again = RunResult.from_json(tmp_path / "run" / "run.json")
     assert again.module_seconds["detect"] == (0.5, 1.5, 2.5)
     assert again.step_seconds == result.step_seconds
+
+
+TRACED_LINES = [
+    '{"frame":0,"trace":null}',
+    '{"frame":1,"trace":{"rebuilding":[true,false],"scan":false,'
+    '"targets":[{"colour_distance":0.5,"id":4,"log_flow":null}]}}',
+    '{"frame":2,"trace":{"rebuilding":[true,false],"scan":true,'
+    '"targets":[{"colour_distance":0.5,"id":4,"log_flow":null}]}}',
+]
+
+
+def test_frame_traces_are_written_a_line_per_frame(tmp_path: Path) -> None:
+    write_dataset(tmp_path / "ds")
+    run_tracker(Traced(), tmp_path / "ds", tmp_path / "run")
+    text = (tmp_path / "run" / "trace.jsonl").read_text()
+    assert text.splitlines() == TRACED_LINES and text.endswith("}\n")
+    assert [json.loads(line)["frame"] for line in text.splitlines()] == [0, 1, 2]
+
+
+def test_frame_traces_come_back_from_the_child_process(tmp_path: Path) -> None:
+    write_dataset(tmp_path / "ds")
+    run_tracker(Traced(), tmp_path / "ds", tmp_path / "a")
+    run_tracker_isolated(Traced(), tmp_path / "ds", tmp_path / "b", timeout_s=120)
+    a = (tmp_path / "a" / "trace.jsonl").read_bytes()
+    assert a == (tmp_path / "b" / "trace.jsonl").read_bytes()
+
+
+def test_a_run_without_traces_writes_none_and_removes_an_old_one(tmp_path: Path) -> None:
+    write_dataset(tmp_path / "ds")
+    run_tracker(Traced(), tmp_path / "ds", tmp_path / "run")
+    run_tracker(_Recorder(), tmp_path / "ds", tmp_path / "run")
+    assert not (tmp_path / "run" / "trace.jsonl").exists()
+    assert (tmp_path / "run" / "predictions.csv").is_file()
+
+
+def test_a_trace_that_is_not_a_dict_fails_the_run(tmp_path: Path) -> None:
+    write_dataset(tmp_path / "ds")
+    with pytest.raises(TrackerFailed, match=r"frame_trace_ to a list.*\(at frame 1\)"):
+        run_tracker(Traced(bad=True), tmp_path / "ds", tmp_path / "run")
+    assert not (tmp_path / "run" / "trace.jsonl").exists()
