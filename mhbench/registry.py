@@ -6,7 +6,8 @@ A package registers a tracker with, in its ``pyproject.toml``::
     mytracker = "mypackage.tracker:MyTracker"
 
 A plug-in that fails to import, or is not a `Tracker`, is reported with its
-name and error and does not hide the others.
+name and error and does not hide the others. Parameters are named as in
+`Tracker.param_names`: a group's fields as ``<group>__<field>``.
 """
 
 from __future__ import annotations
@@ -59,10 +60,10 @@ def load_tracker(name: str, **params: Any) -> Tracker:
         raise UserInputError(f"no tracker named {name!r}; registered trackers: {known}")
     if entry.cls is None:
         raise UserInputError(f"tracker {name!r} ({entry.target}) {entry.error}")
-    unknown = set(params) - set(entry.cls.param_names())
+    unknown = entry.cls.check_param_names(params)
     if unknown:
         raise UserInputError(
-            f"tracker {name!r}: unknown parameter(s) {', '.join(sorted(unknown))}; "
+            f"tracker {name!r}: unknown parameter(s) {', '.join(unknown)}; "
             f"its parameters are {', '.join(entry.cls.param_names()) or 'none'}"
         )
-    return entry.cls(**params)
+    return entry.cls.from_params(**params)

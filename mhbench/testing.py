@@ -69,8 +69,8 @@ def check_tracker(
     ``factory()`` makes a fresh tracker with fixed parameters (seed
     included). ``scene`` and ``frames`` (with targets in them) default to
     `empty_scene` under the tracker's own protocol (`mhbench.protocol.default_protocol`).
-    Checks: ``get_params()`` round-trips through the
-    constructor; ``step`` returns `TrackedTarget`\\ s with int ids >= 0 and
+    Checks: ``get_params()`` round-trips through
+    `Tracker.from_params` (the constructor, with nested keys for groups); ``step`` returns `TrackedTarget`\\ s with int ids >= 0 and
     finite positions; empty (black) frames give ``[]``; a second ``reset``
     gives the same outputs as the first (reset is idempotent); two fresh
     trackers give identical outputs (a fixed seed reproduces the output).
@@ -79,7 +79,7 @@ def check_tracker(
     name = type(tracker).__name__
     assert isinstance(tracker, Tracker), f"{name} is not a mhbench.tracker.Tracker"
     params = tracker.get_params()
-    clone = type(tracker)(**params)
+    clone = type(tracker).from_params(**params)
     assert clone.get_params() == params, f"{name}: get_params() does not round-trip: {params}"
 
     from mhbench.protocol import default_protocol

@@ -19,6 +19,14 @@ comparisons are ablations anyone can rerun:
   background rebuilt from the regions the targets expose.
 - `fusion` (§4.4, Eq. 17-18): usability classes of colour and flow and the
   rule bank of modality weights.
+- `light_change` (§4.3): per camera the background model kept fitting the
+  light: plates, lighting classes, rebuilds, local masks.
+- `association` (§3.1.2, §4.4): detections to filters, restarts, support,
+  duplicates; `births` (§3.1.2): newcomers, candidates, new targets.
+- `tracks`: the track table, one row per target, added and removed as one.
+- `params` and `presets`: the parameter groups (``<group>__<field>`` keys)
+  and the two configurations, ``paper`` and ``extended``.
+- `trace`: the per-target rows of ``frame_trace_``.
 - `tracker` (Fig. 1): `ReferenceTracker`, the plug-in ``reference`` that runs
   them all (docs/reference-tracker.md).
 

@@ -13,8 +13,8 @@ suite; each is one parameter away from its paper value, and
 docs/reference-tracker.md measures each one's gain by switching it off.
 
 A preset fills every parameter left at ``None``; a parameter given
-explicitly wins (``preset="paper", detection_sigma_m=0.2`` is the paper
-with the detection term).
+explicitly wins (``preset=paper``, ``tracks__detection_sigma_m=0.2`` is the
+paper with the detection term). `params.resolve` applies them.
 """
 
 from __future__ import annotations
@@ -27,7 +27,7 @@ from mhbench.errors import UserInputError
 
 from .fusion import DEFAULT_RULES
 
-__all__ = ["DEFAULT_TRACKER_RULES", "PRESETS", "PRESET_KEYS", "resolve_preset"]
+__all__ = ["DEFAULT_TRACKER_RULES", "PRESETS", "PRESET_KEYS", "preset_values"]
 
 DEFAULT_TRACKER_RULES: dict[str, tuple[float, float]] = {
     "good/good": (0.8, 0.2),
@@ -44,46 +44,47 @@ PRESETS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
     {
         "paper": MappingProxyType(
             {
-                "detection_sigma_m": 0.0,  # §3.1.4: particles weighed by colour and flow only
-                "legs_threshold": 0.0,
-                "reacquire_mps": 0.0,
-                "retake_appearance": False,  # §3.1.3: references keep blending in
-                "rebuild_refresh": False,  # Eq. 15: a pixel is taken once, when exposed
-                "relight": False,  # Eq. 12-13: only the targets' regions are left out
-                "max_foreground": 1.0,  # §4.3: only a class change starts the update
-                "fusion_rules": DEFAULT_RULES,  # Fig. 8
-                "histogram_parts": 1,  # §3: one 2D colour histogram per region
-                "occlusion": "obb",  # Eq. 3: the oriented bounding box of the projection
-                "fusion": "sum",  # Eq. 9 as printed
+                "tracks__detection_sigma_m": 0.0,  # §3.1.4: particles weighed by colour and flow
+                "tracks__reacquire_mps": 0.0,
+                "detection__legs_threshold": 0.0,
+                "background__retake_appearance": False,  # §3.1.3: references keep blending in
+                "background__rebuild_refresh": False,  # Eq. 15: a pixel is taken once, when exposed
+                "background__relight": False,  # Eq. 12-13: only the targets' regions are left out
+                "background__max_foreground": 1.0,  # §4.3: only a class change starts the update
+                "fusion__rules": DEFAULT_RULES,  # Fig. 8
+                "cues__histogram_parts": 1,  # §3: one 2D colour histogram per region
+                "occlusion__region": "obb",  # Eq. 3: the oriented bounding box of the projection
+                "fusion__form": "sum",  # Eq. 9 as printed
             }
         ),
         "extended": MappingProxyType(
             {
-                "detection_sigma_m": 0.2,
-                "legs_threshold": 0.2,
-                "reacquire_mps": 1.0,
-                "retake_appearance": True,
-                "rebuild_refresh": True,
-                "relight": True,
-                "max_foreground": 0.25,
-                "fusion_rules": DEFAULT_TRACKER_RULES,
-                "histogram_parts": 2,
-                "occlusion": "hull",
-                "fusion": "product",
+                "tracks__detection_sigma_m": 0.2,
+                "tracks__reacquire_mps": 1.0,
+                "detection__legs_threshold": 0.2,
+                "background__retake_appearance": True,
+                "background__rebuild_refresh": True,
+                "background__relight": True,
+                "background__max_foreground": 0.25,
+                "fusion__rules": DEFAULT_TRACKER_RULES,
+                "cues__histogram_parts": 2,
+                "occlusion__region": "hull",
+                "fusion__form": "product",
             }
         ),
     }
 )
-"""Preset name -> the value of every parameter the presets set."""
+"""Preset name -> the value of every parameter the presets set, by its nested key
+(``<group>__<field>``, `params`)."""
 
 PRESET_KEYS: tuple[str, ...] = tuple(PRESETS["paper"])
 
 
-def resolve_preset(preset: str, given: Mapping[str, Any]) -> dict[str, Any]:
-    """The value of every `PRESET_KEYS` parameter: ``given``'s where not None, else the preset's."""
+def preset_values(preset: str) -> Mapping[str, Any]:
+    """The values preset ``preset`` gives its `PRESET_KEYS`; a name not in `PRESETS`
+    is refused with the names."""
     if preset not in PRESETS:
         raise UserInputError(
             f"reference tracker: preset must be one of {', '.join(PRESETS)}, got {preset!r}"
         )
-    values = PRESETS[preset]
-    return {k: values[k] if given.get(k) is None else given[k] for k in PRESET_KEYS}
+    return PRESETS[preset]
