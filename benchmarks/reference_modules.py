@@ -40,7 +40,7 @@ Sections (``--section all`` runs every one):
                 with ``--ablations`` once per ablation (no flow, no occlusion
                 test, frozen references, one histogram, no foreground, the
                 printed Eq. 6 and Eq. 9). ``--tracker-params`` sets
-                parameters (e.g. ``{"histogram_scale": 0.5}`` at 320x240).
+                parameters (e.g. ``{"cues__histogram_scale": 0.5}`` at 320x240).
 ``speed``       one frame of the modules for 4 cameras and 5 targets:
                 pre-processing (HSV + default flow), cues (integral
                 histograms + motion integrals), occlusion test, likelihood
@@ -575,13 +575,13 @@ def section_filter(clip: Clip, budget: int, length: int, only: str | None = None
 
 ABLATIONS = (
     ("reference (defaults)", {}),
-    ("no flow", {"flow": "none"}),
-    ("no occlusion test", {"occlusion": "off"}),
-    ("references frozen at detection", {"appearance_rate": 0.0}),
-    ("one histogram per view", {"histogram_parts": 1}),
-    ("no foreground in the cues", {"foreground_cues": False}),
-    ("printed Eq. 6", {"likelihood_form": "paper_log"}),
-    ("printed Eq. 9 (sum)", {"fusion": "sum"}),
+    ("no flow", {"cues__flow": "none"}),
+    ("no occlusion test", {"occlusion__region": "off"}),
+    ("references frozen at detection", {"appearance__rate": 0.0}),
+    ("one histogram per view", {"cues__histogram_parts": 1}),
+    ("no foreground in the cues", {"cues__foreground_cues": False}),
+    ("printed Eq. 6", {"likelihood__form": "paper_log"}),
+    ("printed Eq. 9 (sum)", {"fusion__form": "sum"}),
 )
 """Variants of the ``tracker`` section, each a change of `ReferenceTracker`'s defaults."""
 
@@ -592,7 +592,7 @@ def track(root: Path, params: dict[str, Any], out: Path) -> tuple[Any, Any]:
     from mhbench.harness import run_tracker
     from mhbench.trackers.reference.tracker import ReferenceTracker
 
-    result = run_tracker(ReferenceTracker(**params), root, out)
+    result = run_tracker(ReferenceTracker.from_params(**params), root, out)
     return result, score_predictions(root, out / "predictions.csv")
 
 
@@ -644,7 +644,9 @@ def main() -> None:
     p.add_argument("--length", type=int, default=40, help="frames per filter run (filter)")
     p.add_argument("--only", help="run the filter variants whose label contains this text")
     p.add_argument(
-        "--tracker-params", default="{}", help="JSON object of ReferenceTracker parameters"
+        "--tracker-params",
+        default="{}",
+        help="JSON object of ReferenceTracker parameters (nested keys, e.g. fg__chroma)",
     )
     p.add_argument("--ablations", action="store_true", help="tracker: run every ablation")
     p.add_argument(

@@ -25,7 +25,6 @@ from __future__ import annotations
 
 import argparse
 import cProfile
-import dataclasses
 import json
 import pstats
 import sys
@@ -68,13 +67,11 @@ def load(root: Path, n_frames: int) -> tuple[Any, list[Any]]:
 
 
 def reset(tracker: Any, scene: Any, fg_scale: float) -> None:
-    """``tracker.reset(scene)``, then the foreground test at ``fg_scale`` (1: as the tracker
-    sets it). The tracker has no parameter for `ForegroundParams.scale` yet: this sets it
-    on its per-camera background models, as such a parameter would."""
-    tracker.reset(scene)
+    """``tracker.reset(scene)``, the foreground test at ``fg_scale`` (``fg__scale``) unless
+    that is 1 (then as the tracker's parameters set it)."""
     if fg_scale != 1.0:
-        for bg in tracker.backgrounds_:
-            bg.params = dataclasses.replace(bg.params, scale=fg_scale)
+        tracker.set_params(fg__scale=fg_scale)
+    tracker.reset(scene)
 
 
 def run_once(tracker: Any, scene: Any, frames: list[Any], fg_scale: float) -> dict[str, Any]:
@@ -146,7 +143,7 @@ def main() -> None:
         f"  dataset: {args.dataset} ({len(scene.cameras)} cameras, {cam.width}x{cam.height}, "
         f"{len(frames)} frames decoded up front, {scene.fps:g} fps)"
     )
-    tracker = ReferenceTracker(**json.loads(args.params))
+    tracker = ReferenceTracker.from_params(**json.loads(args.params))
     if args.wait_quiet > 0:
         print(f"  other processes before timing: {wait_quiet(args.wait_quiet):.2f} cores")
     print(f"  tracker parameters: {args.params}, foreground scale {args.fg_scale:g}")

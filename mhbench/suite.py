@@ -141,7 +141,7 @@ def get_suite(name: str) -> Suite:
 
 def configuration_label(tracker: str, params: dict[str, Any]) -> str:
     """A configuration's name: the tracker, then its non-default parameters as given
-    (``reference`` or ``reference[detection_sigma_m=0]``)."""
+    (``reference`` or ``reference[tracks__detection_sigma_m=0]``)."""
     if not params:
         return tracker
     return tracker + "[" + ",".join(f"{k}={params[k]}" for k in sorted(params)) + "]"

@@ -58,8 +58,10 @@ def test_suites() -> None:
 
 def test_configuration_label() -> None:
     assert configuration_label("reference", {}) == "reference"
-    label = configuration_label("reference", {"occlusion": "off", "detection_sigma_m": 0})
-    assert label == "reference[detection_sigma_m=0,occlusion=off]"
+    label = configuration_label(
+        "reference", {"occlusion__region": "off", "tracks__detection_sigma_m": 0}
+    )
+    assert label == "reference[occlusion__region=off,tracks__detection_sigma_m=0]"
 
 
 def test_leaderboard_ranks_with_intervals_and_marks_ties(tmp_path: Path) -> None:

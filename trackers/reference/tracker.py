@@ -420,7 +420,7 @@ class ReferenceTracker(Tracker):
         clock.tick("fusion")
         estimate = self._estimate(cues, occ, weights, matches, det)
         clock.tick("likelihood")
-        # the occlusion test again at the estimates (docs/reference-tracker.md)
+        # the occlusion test again, at the estimates (docs/reference-tracker.md, Paper to code)
         seen = self._occlusion(estimate[:, :3])
         clock.tick("occlusion")
         self.target_trace_ = self._trace_targets(cues, estimate, seen, weights)
