@@ -536,6 +536,59 @@ def train_lighting(
     typer.echo(f"wrote {output}")
 
 
+@app.command("score-lighting")
+def score_lighting(
+    sources: Annotated[
+        list[Path],
+        typer.Argument(help="Dataset folders (every image of lighting.csv) or image-set files."),
+    ],
+    model: Annotated[
+        Path | None, typer.Option(help="Model JSON; the shipped model when omitted.")
+    ] = None,
+    json_out: Annotated[
+        Path | None, typer.Option("--json", help="Also write the scores and errors as JSON.")
+    ] = None,
+    errors: Annotated[
+        bool, typer.Option("--errors", help="List every misclassified image.")
+    ] = False,
+) -> None:
+    """Score a lighting classifier: accuracy and confusion matrix per dataset and overall."""
+    import json
+
+    from mhbench.trackers.reference.lighting import (
+        LightingClassifier,
+        evaluate_lighting,
+        format_confusion,
+        read_lighting_sources,
+    )
+
+    clf = LightingClassifier.default() if model is None else LightingClassifier.load(model)
+    result = evaluate_lighting(clf, read_lighting_sources(sources, clf.bins))
+    typer.echo(f"model: {model or 'shipped (data/lighting_svm.json)'}")
+    width = max(len(s.name) for s in result.sets)
+    for s, sc in zip(result.sets, result.scores, strict=True):
+        typer.echo(
+            f"{s.name.ljust(width)}  {sc.n_images:6d} images  accuracy {sc.accuracy:.4f}  "
+            f"confusion {sc.confusion.tolist()}"
+        )
+    total = result.total
+    typer.echo(f"all: accuracy {total.accuracy:.4f} on {total.n_images} images")
+    typer.echo(format_confusion(total.confusion, total.classes))
+    if errors:
+        for e in result.errors():
+            clipped = "-" if e["clipped"] is None else f"{e['clipped']:.3f}"
+            typer.echo(
+                f"error: {e['dataset']} {e['camera']} frame {e['frame']}: {e['truth']} "
+                f"called {e['predicted']} (light_level {e['light_level']:.3f}, clipped {clipped})"
+            )
+    if json_out is not None:
+        from mhbench.dataset.atomic import atomic_write_bytes
+
+        data = {"model": str(model) if model else "shipped", **result.to_json()}
+        atomic_write_bytes(json_out, (json.dumps(data, indent=1) + "\n").encode("utf-8"))
+        typer.echo(f"wrote {json_out}")
+
+
 @app.command()
 def verify(
     dataset: Annotated[Path, typer.Argument(help="Dataset folder.")],

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 import re
+from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +21,11 @@ from mhbench.trackers.reference.lighting import (
     LightingClassifier,
     confusion_matrix,
     fit_lighting_classifier,
+    lighting_images,
+    load_lighting_sets,
+    sample_lighting_images,
+    save_lighting_sets,
+    v_counts,
     v_histograms,
 )
 
@@ -186,8 +193,7 @@ def test_shipped_model_classifies_obvious_images() -> None:
     assert prov["command"].startswith("mhbench train-lighting ")
     assert all(re.fullmatch("[0-9a-f]{64}", d["manifest_sha256"]) for d in prov["train_datasets"])
     assert prov["test_datasets"] and prov["test_score"]["images"] > 0
-    # The bar of the reference tracker's issue (measured 0.979, docs/lighting-classifier.md).
-    assert prov["test_score"]["accuracy"] >= 0.95
+    # Its accuracy is recomputed from committed images in test_shipped_model_on_held_out_images.
     # A render-like room: reflectance x light gain, sRGB-encoded and clipped, an unlit strip.
     rng = np.random.default_rng(40)
     gains = np.geomspace(0.01, 20.0, 12)
@@ -209,6 +215,135 @@ def test_a_black_image_is_insufficient() -> None:
     # Darker than every training image (the models before this one called it saturated).
     black = np.zeros((1, 120, 160, 3), dtype=np.uint8)
     assert LightingClassifier.default().predict(black).tolist() == ["insufficient"]
+
+
+# --- the shipped model on committed held-out images -----------------------
+
+#: The shipped model's accuracy on trackers/reference/data/lighting_heldout.json, as measured
+#: and documented in docs/lighting-classifier.md ("Out of its training room"); the issue's bar
+#: is 0.95. A new model or a regenerated set must update both.
+HELD_OUT_ACCURACY = 0.9767
+HELD_OUT_BAR = 0.95
+
+
+def _held_out() -> tuple[np.ndarray, np.ndarray]:
+    ref = resources.files("mhbench.trackers.reference") / "data" / "lighting_heldout.json"
+    with resources.as_file(ref) as path:
+        sets = load_lighting_sets(path)
+    features = np.vstack([s.features for s in sets])
+    return features, np.concatenate([s.labels for s in sets])
+
+
+def _accuracy(model: LightingClassifier, features: np.ndarray, labels: np.ndarray) -> float:
+    return float(np.mean(model.predict_features(features) == labels))
+
+
+def test_shipped_model_on_held_out_images() -> None:
+    features, labels = _held_out()
+    assert {c: int(np.sum(labels == c)) >= 20 for c in CLASSES} == dict.fromkeys(CLASSES, True)
+    model = LightingClassifier.default()
+    accuracy = _accuracy(model, features, labels)  # recomputed, never read from the model file
+    assert accuracy >= HELD_OUT_ACCURACY >= HELD_OUT_BAR
+
+
+def test_a_broken_model_fails_the_held_out_images() -> None:
+    features, labels = _held_out()
+    model = LightingClassifier.default()
+    k = len(model.classes)
+    for perm in itertools.permutations(range(k)):  # class rows swapped
+        if list(perm) == list(range(k)):
+            continue
+        p = list(perm)
+        broken = LightingClassifier(model.coef[p], model.intercept[p], model.classes, model.bins)
+        assert _accuracy(broken, features, labels) < HELD_OUT_BAR, perm
+    rng = np.random.default_rng(0)
+    bins = rng.permutation(model.bins)  # histogram bins shuffled
+    broken = LightingClassifier(model.coef[:, bins], model.intercept, model.classes, model.bins)
+    assert _accuracy(broken, features, labels) < HELD_OUT_BAR
+    reversed_bins = LightingClassifier(  # brightness read backwards
+        model.coef[:, ::-1], model.intercept, model.classes, model.bins
+    )
+    assert _accuracy(reversed_bins, features, labels) < HELD_OUT_BAR
+
+
+def test_lighting_sets_round_trip_exactly(tmp_path: Path) -> None:
+    _write_lighting_dataset(tmp_path / "d", seed=6)
+    images = lighting_images(tmp_path / "d", bins=32, every_image=True)
+    sample = sample_lighting_images(images, 3, np.random.default_rng(1))
+    assert sorted(sample.labels.tolist()) == sorted(CLASSES * 3)
+    save_lighting_sets([sample, images], tmp_path / "s.json", {"command": "test"})
+    loaded = load_lighting_sets(tmp_path / "s.json")
+    assert [s.name for s in loaded] == ["d", "d"]
+    for a, b in zip(loaded, [sample, images], strict=True):
+        np.testing.assert_array_equal(a.counts, b.counts)
+        np.testing.assert_array_equal(a.labels, b.labels)
+        np.testing.assert_array_equal(a.cameras, b.cameras)
+        np.testing.assert_array_equal(a.frames, b.frames)
+        np.testing.assert_array_equal(a.light_level, b.light_level)
+        assert a.manifest_sha256 == b.manifest_sha256 and a.table == b.table
+    from mhbench.dataset import Dataset
+
+    ds = Dataset.open(tmp_path / "d")
+    frames = np.stack(
+        [ds.read_frame(c, int(f)) for c, f in zip(loaded[0].cameras, loaded[0].frames, strict=True)]
+    )
+    np.testing.assert_array_equal(loaded[0].counts, v_counts(frames, 32))
+    np.testing.assert_array_equal(loaded[0].features, v_histograms(frames, 32))  # bit for bit
+
+
+def test_lighting_sets_file_errors_name_the_field(tmp_path: Path) -> None:
+    _write_lighting_dataset(tmp_path / "d", seed=6)
+    images = lighting_images(tmp_path / "d", bins=8, every_image=True)
+    path = tmp_path / "s.json"
+    save_lighting_sets([images], path)
+    data = json.loads(path.read_text())
+    row = data["sets"][0]["images"][0]
+    for change, field in [
+        ({"format": "other"}, "not a lighting images file"),
+        ({"bins": 0}, "bins"),
+        ({"sets": []}, "sets"),
+        ({"sets": [{**data["sets"][0], "images": [[*row[:2], "dim", *row[3:]]]}]}, r"images\[0\]"),
+        ({"sets": [{**data["sets"][0], "images": [[*row[:5], row[5][:3]]]}]}, r"images\[0\]"),
+    ]:
+        path.write_text(json.dumps({**data, **change}))
+        with pytest.raises(UserInputError, match=field):
+            load_lighting_sets(path)
+    path.write_text("[")
+    with pytest.raises(UserInputError, match="not valid JSON"):
+        load_lighting_sets(path)
+
+
+# --- mhbench score-lighting -------------------------------------------------
+
+
+def test_score_lighting_command(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    _write_lighting_dataset(tmp_path / "a", seed=1)
+    _write_lighting_dataset(tmp_path / "held", seed=3, training_table=False)
+    model = tmp_path / "m.json"
+    assert main(["train-lighting", str(tmp_path / "a"), "-o", str(model), "--C", "10"]) == 0
+    # Frame 0 of cam1 (insufficient) replaced below by its frame 2 (saturated): one error.
+    frames = tmp_path / "held" / "frames" / "cam1"
+    sets = [lighting_images(tmp_path / "held", every_image=True)]
+    save_lighting_sets(sets, tmp_path / "sets.json")
+    capsys.readouterr()
+    args = ["score-lighting", str(tmp_path / "held"), str(tmp_path / "sets.json")]
+    out_json = tmp_path / "scores.json"
+    assert main([*args, "--model", str(model), "--json", str(out_json), "--errors"]) == 0
+    text = capsys.readouterr().out
+    assert re.search(r"held\s+24 images  accuracy 1\.0000  confusion \[\[8, 0, 0\]", text)
+    assert "all: accuracy 1.0000 on 48 images" in text and "error:" not in text
+    scores = json.loads(out_json.read_text())
+    assert [s["images"] for s in scores["sets"]] == [24, 24] and scores["errors"] == []
+    (frames / "000000.png").write_bytes((frames / "000002.png").read_bytes())
+    assert main(["score-lighting", str(tmp_path / "held"), "--model", str(model), "--errors"]) == 0
+    text = capsys.readouterr().out
+    assert "all: accuracy 0.9583 on 24 images" in text
+    assert (
+        "error: held cam1 frame 0: insufficient called saturated (light_level 1.000, clipped -)"
+        in text
+    )
+    assert main(["score-lighting", str(tmp_path / "nothing")]) == 2
+    assert "no such dataset folder" in capsys.readouterr().err
 
 
 # --- mhbench train-lighting ------------------------------------------------

@@ -8,7 +8,8 @@ Singer, 2001, as in §4.1) maps it to one of three lighting classes,
 needs numpy only; scikit-learn is imported by :func:`fit_lighting_classifier`
 alone. The shipped model is ``data/lighting_svm.json``
 (:meth:`LightingClassifier.default`); ``mhbench train-lighting`` makes one
-(:func:`train_lighting`), see ``docs/lighting-classifier.md``.
+(:func:`train_lighting`) and ``mhbench score-lighting`` scores one
+(:func:`evaluate_lighting`), see ``docs/lighting-classifier.md``.
 """
 
 from __future__ import annotations
@@ -32,17 +33,26 @@ __all__ = [
     "CLASSES",
     "DEFAULT_BINS",
     "DEFAULT_C",
+    "IMAGES_FORMAT",
     "MODEL_FORMAT",
     "LightingClassifier",
+    "LightingEvaluation",
     "LightingImages",
     "LightingScore",
     "TrainReport",
     "confusion_matrix",
+    "evaluate_lighting",
     "fit_lighting_classifier",
     "format_confusion",
     "lighting_images",
+    "load_lighting_sets",
+    "read_lighting_sources",
+    "sample_lighting_images",
+    "save_lighting_sets",
     "score_lighting",
+    "stratified_sample",
     "train_lighting",
+    "v_counts",
     "v_histograms",
 ]
 
@@ -60,17 +70,12 @@ _FEATURES = {"channel": "hsv_v", "value_range": [0, 256], "normalisation": "sum_
 _TRAIN_TABLE = "extras/lighting_train.csv"
 
 
-def v_histograms(
+def v_counts(
     images: np.ndarray, bins: int = DEFAULT_BINS, mask: np.ndarray | None = None
 ) -> np.ndarray:
-    """N-bin normalised histograms of the V channel (§4.1 steps 1-2), one per image.
+    """Pixel counts of the V-channel histograms, before normalisation (see :func:`v_histograms`).
 
-    ``images``: (n, H, W, 3) or (H, W, 3) uint8 BGR. V is OpenCV's HSV value
-    for 8-bit images, ``max(B, G, R)`` in 0..255; bin ``k`` holds the values
-    ``v`` with ``floor(v * bins / 256) == k`` (equal widths of ``256 / bins``
-    when ``bins`` divides 256). ``mask``: optional (H, W) or (n, H, W) bool,
-    the pixels that count (e.g. a region around the targets, §4.3).
-    Returns (n, bins) float64, each row summing to 1 over the counted pixels.
+    Returns (n, bins) int64: how many counted pixels of each image fall in each bin.
     """
     if not isinstance(bins, int | np.integer) or not 1 <= bins <= 256:
         raise UserInputError(f"histogram bins: expected an integer in 1..256, got {bins!r}")
@@ -94,17 +99,37 @@ def v_histograms(
             )
         masks = np.broadcast_to(m, arr.shape[:3]).astype(np.uint8)
     group = (np.arange(256) * int(bins)) >> 8  # value -> bin
-    counts = np.zeros((arr.shape[0], bins))
+    counts = np.zeros((arr.shape[0], bins), dtype=np.int64)
     for k, image in enumerate(arr):  # OpenCV passes: 8x less CPU than numpy's max + bincount
         b, g, r = cv2.split(np.ascontiguousarray(image))
         v = cv2.max(cv2.max(b, g), r)  # HSV value of an 8-bit image
         hist = cv2.calcHist([v], [0], None if masks is None else masks[k], [256], [0, 256])
-        counts[k] = np.bincount(group, weights=hist.ravel(), minlength=bins)
+        counts[k] = np.bincount(group, weights=hist.ravel(), minlength=bins).round()
+    return counts
+
+
+def _normalise(counts: np.ndarray) -> np.ndarray:
     totals = counts.sum(axis=1, keepdims=True)
     if np.any(totals == 0):
         empty = np.flatnonzero(totals[:, 0] == 0).tolist()
         raise UserInputError(f"lighting features: the mask selects no pixel of image(s) {empty}")
     return counts / totals
+
+
+def v_histograms(
+    images: np.ndarray, bins: int = DEFAULT_BINS, mask: np.ndarray | None = None
+) -> np.ndarray:
+    """N-bin normalised histograms of the V channel (§4.1 steps 1-2), one per image.
+
+    ``images``: (n, H, W, 3) or (H, W, 3) uint8 BGR. V is OpenCV's HSV value
+    for 8-bit images, ``max(B, G, R)`` in 0..255; bin ``k`` holds the values
+    ``v`` with ``floor(v * bins / 256) == k`` (equal widths of ``256 / bins``
+    when ``bins`` divides 256). ``mask``: optional (H, W) or (n, H, W) bool,
+    the pixels that count (e.g. a region around the targets, §4.3).
+    Returns (n, bins) float64, each row summing to 1 over the counted pixels
+    (:func:`v_counts` divided by each image's total).
+    """
+    return _normalise(v_counts(images, bins, mask))
 
 
 @dataclass(frozen=True)
@@ -340,23 +365,49 @@ def format_confusion(matrix: np.ndarray, classes: Sequence[str] = CLASSES) -> st
 
 @dataclass(frozen=True)
 class LightingImages:
-    """Labelled V histograms read from one dataset.
+    """Labelled V histograms read from one dataset (or from a held-out set file).
 
     Attributes:
         name: the dataset folder's name.
         manifest_sha256: sha256 of its ``manifest.json`` (identifies every file).
         table: the table the labels came from, dataset-relative.
-        features: (n, bins) float64 V histograms.
+        counts: (n, bins) int64 V-histogram pixel counts (:func:`v_counts`).
         labels: (n,) str lighting classes.
         light_level: (n,) float64 the ground truth's relative light power of each image.
+        cameras: (n,) str camera of each image.
+        frames: (n,) int64 frame of each image.
+        clipped: (n,) float64 the ground truth's clipped share of the empty view
+            (nan where the table has none, e.g. Workbench renders).
     """
 
     name: str
     manifest_sha256: str
     table: str
-    features: np.ndarray
+    counts: np.ndarray
     labels: np.ndarray
     light_level: np.ndarray
+    cameras: np.ndarray
+    frames: np.ndarray
+    clipped: np.ndarray
+
+    @property
+    def features(self) -> np.ndarray:
+        """(n, bins) float64 normalised V histograms (:func:`v_histograms` of the images)."""
+        return _normalise(self.counts)
+
+    def subset(self, index: np.ndarray) -> LightingImages:
+        """The images at ``index`` (an int or bool index array), same dataset."""
+        return LightingImages(
+            self.name,
+            self.manifest_sha256,
+            self.table,
+            self.counts[index],
+            self.labels[index],
+            self.light_level[index],
+            self.cameras[index],
+            self.frames[index],
+            self.clipped[index],
+        )
 
 
 def lighting_images(
@@ -402,16 +453,20 @@ def lighting_images(
         )
     if len(rows) == 0:
         raise UserInputError(f"{ds.root / table}: no rows")
-    features = np.empty((len(rows), bins))
+    counts = np.empty((len(rows), bins), dtype=np.int64)
     for i, (camera, frame) in enumerate(zip(rows["camera"], rows["frame"], strict=True)):
-        features[i] = v_histograms(ds.read_frame(str(camera), int(frame)), bins)[0]
+        counts[i] = v_counts(ds.read_frame(str(camera), int(frame)), bins)[0]
+    clipped = rows["clipped"] if "clipped" in rows.columns else np.full(len(rows), np.nan)
     return LightingImages(
         name=ds.root.resolve().name,
         manifest_sha256=sha256_file(ds.root / "manifest.json"),
         table=table,
-        features=features,
+        counts=counts,
         labels=rows["condition"].to_numpy(dtype=str),
         light_level=rows["light_level"].to_numpy(dtype=np.float64),
+        cameras=rows["camera"].to_numpy(dtype=str),
+        frames=rows["frame"].to_numpy(dtype=np.int64),
+        clipped=np.asarray(clipped, dtype=np.float64),
     )
 
 
@@ -457,6 +512,240 @@ def score_lighting(model: LightingClassifier, sets: Sequence[LightingImages]) ->
         confusion=confusion_matrix(truth, predicted, classes),
         classes=classes,
     )
+
+
+#: ``format`` field of a file of labelled histograms (:func:`save_lighting_sets`).
+IMAGES_FORMAT = "mhbench-lighting-images"
+_IMAGES_VERSION = 1
+_ROW = ("camera", "frame", "condition", "light_level", "clipped", "counts")
+
+
+def stratified_sample(labels: np.ndarray, per_class: int, rng: np.random.Generator) -> np.ndarray:
+    """(m,) int64 sorted positions of at most ``per_class`` images of each class of
+    ``labels`` (n,), drawn without replacement by ``rng`` (all of a class that has fewer)."""
+    if per_class < 0:
+        raise UserInputError(f"lighting sample: per_class must be >= 0, got {per_class}")
+    keep: list[int] = []
+    for c in sorted(set(labels.tolist()), key=_class_rank):
+        where = np.flatnonzero(labels == c)
+        keep += rng.choice(where, size=min(per_class, len(where)), replace=False).tolist()
+    return np.sort(np.asarray(keep, dtype=np.int64))
+
+
+def sample_lighting_images(
+    images: LightingImages, per_class: int, rng: np.random.Generator
+) -> LightingImages:
+    """At most ``per_class`` images of each class of ``images`` (:func:`stratified_sample`),
+    in their original order."""
+    return images.subset(stratified_sample(images.labels, per_class, rng))
+
+
+def save_lighting_sets(
+    sets: Sequence[LightingImages],
+    path: str | os.PathLike[str],
+    provenance: Mapping[str, Any] | None = None,
+) -> None:
+    """Write labelled histograms (e.g. a held-out set) to a JSON file, one line per image.
+
+    The file keeps each set's dataset name, manifest sha256 and label table,
+    and per image its camera, frame, condition, light level, clipped share
+    (null where unknown) and V-histogram pixel counts, so the features are
+    exactly those of the images. :func:`load_lighting_sets` reads it.
+    """
+    from mhbench.dataset.atomic import atomic_write_bytes
+
+    if not sets:
+        raise UserInputError("lighting sets: nothing to write")
+    bins = {s.counts.shape[1] for s in sets}
+    if len(bins) != 1:
+        raise UserInputError(
+            f"lighting sets: every set must have the same bins, got {sorted(bins)}"
+        )
+    head = {
+        "format": IMAGES_FORMAT,
+        "version": _IMAGES_VERSION,
+        "bins": bins.pop(),
+        "row": list(_ROW),
+        "provenance": dict(provenance or {}),
+    }
+    parts = [json.dumps(head, indent=1, allow_nan=False)[:-2] + ',\n "sets": [']
+    for i, s in enumerate(sets):
+        meta = {"name": s.name, "manifest_sha256": s.manifest_sha256, "table": s.table}
+        rows = [
+            json.dumps(
+                [str(cam), int(f), str(c), float(lv), None if math.isnan(cl) else float(cl), h]
+            )
+            for cam, f, c, lv, cl, h in zip(
+                s.cameras,
+                s.frames,
+                s.labels,
+                s.light_level,
+                s.clipped,
+                s.counts.tolist(),
+                strict=True,
+            )
+        ]
+        body = ",\n   ".join(rows)
+        tail = "," if i < len(sets) - 1 else ""
+        parts.append(f'  {json.dumps(meta)[:-1]}, "images": [\n   {body}\n  ]}}{tail}')
+    parts.append(" ]\n}\n")
+    atomic_write_bytes(Path(path), "\n".join(parts).encode("utf-8"))
+
+
+def load_lighting_sets(path: str | os.PathLike[str]) -> list[LightingImages]:
+    """Read a file written by :func:`save_lighting_sets`: one :class:`LightingImages` per set."""
+    p = Path(path)
+    try:
+        data = json.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise UserInputError(f"{p}: no such lighting images file") from None
+    except json.JSONDecodeError as e:
+        raise UserInputError(f"{p}:{e.lineno}:{e.colno}: not valid JSON: {e.msg}") from None
+    if not isinstance(data, dict) or data.get("format") != IMAGES_FORMAT:
+        raise UserInputError(f"{p}: not a lighting images file (expected format {IMAGES_FORMAT!r})")
+    if data.get("version") != _IMAGES_VERSION or data.get("row") != list(_ROW):
+        raise UserInputError(
+            f"{p}: version/row: expected {_IMAGES_VERSION} and {list(_ROW)}, "
+            f"got {data.get('version')!r} and {data.get('row')!r}"
+        )
+    bins = data.get("bins")
+    if not isinstance(bins, int) or isinstance(bins, bool) or not 1 <= bins <= 256:
+        raise UserInputError(f"{p}: bins: expected an integer in 1..256, got {bins!r}")
+    sets = data.get("sets")
+    if not isinstance(sets, list) or not sets:
+        raise UserInputError(f"{p}: sets: expected a non-empty list")
+    out = []
+    for i, entry in enumerate(sets):
+        where = f"{p}: sets[{i}]"
+        if not isinstance(entry, dict) or not all(
+            isinstance(entry.get(k), str) for k in ("name", "manifest_sha256", "table")
+        ):
+            raise UserInputError(f"{where}: expected name, manifest_sha256 and table strings")
+        rows = entry.get("images")
+        if not isinstance(rows, list) or not rows:
+            raise UserInputError(f"{where}.images: expected a non-empty list of rows")
+        for j, r in enumerate(rows):
+            if (
+                not isinstance(r, list)
+                or len(r) != len(_ROW)
+                or not isinstance(r[0], str)
+                or r[2] not in CLASSES
+                or not isinstance(r[5], list)
+                or len(r[5]) != bins
+            ):
+                raise UserInputError(
+                    f"{where}.images[{j}]: expected [camera, frame, condition in "
+                    f"{list(CLASSES)}, light_level, clipped, {bins} counts], got {r!r}"[:300]
+                )
+        try:
+            counts = np.array([r[5] for r in rows], dtype=np.int64)
+            frames = np.array([r[1] for r in rows], dtype=np.int64)
+            level = np.array([r[3] for r in rows], dtype=np.float64)
+            clipped = np.array([math.nan if r[4] is None else r[4] for r in rows], np.float64)
+        except (TypeError, ValueError):
+            raise UserInputError(
+                f"{where}.images: frame, levels and counts must be numbers"
+            ) from None
+        if np.any(counts < 0) or np.any(counts.sum(axis=1) == 0):
+            raise UserInputError(f"{where}.images: counts must be >= 0 and not all zero")
+        out.append(
+            LightingImages(
+                name=entry["name"],
+                manifest_sha256=entry["manifest_sha256"],
+                table=entry["table"],
+                counts=counts,
+                labels=np.array([r[2] for r in rows], dtype=str),
+                light_level=level,
+                cameras=np.array([r[0] for r in rows], dtype=str),
+                frames=frames,
+                clipped=clipped,
+            )
+        )
+    return out
+
+
+def read_lighting_sources(
+    sources: Sequence[str | os.PathLike[str]], bins: int = DEFAULT_BINS
+) -> list[LightingImages]:
+    """Every image of each source: a dataset folder (its ``ground_truth/lighting.csv``)
+    or a file of :func:`save_lighting_sets` (each of its sets)."""
+    out: list[LightingImages] = []
+    for src in sources:
+        if Path(src).is_file():
+            sets = load_lighting_sets(src)
+            if sets[0].counts.shape[1] != bins:
+                raise UserInputError(
+                    f"{src}: bins: the file has {sets[0].counts.shape[1]}, the model {bins}"
+                )
+            out += sets
+        else:
+            out.append(lighting_images(src, bins, every_image=True))
+    return out
+
+
+@dataclass(frozen=True)
+class LightingEvaluation:
+    """A model scored on image sets: ``scores[i]`` of ``sets[i]``, ``total`` over all of them.
+
+    ``predicted[i]``: (n_i,) the model's class of each image of ``sets[i]``.
+    """
+
+    sets: tuple[LightingImages, ...]
+    predicted: tuple[np.ndarray, ...]
+    scores: tuple[LightingScore, ...]
+    total: LightingScore
+
+    def errors(self) -> list[dict[str, Any]]:
+        """One record per misclassified image: dataset, camera, frame, truth, predicted,
+        light level and clipped share (None where unknown)."""
+        out = []
+        for s, pred in zip(self.sets, self.predicted, strict=True):
+            for i in np.flatnonzero(s.labels != pred):
+                out.append(
+                    {
+                        "dataset": s.name,
+                        "camera": str(s.cameras[i]),
+                        "frame": int(s.frames[i]),
+                        "truth": str(s.labels[i]),
+                        "predicted": str(pred[i]),
+                        "light_level": float(s.light_level[i]),
+                        "clipped": None if math.isnan(s.clipped[i]) else float(s.clipped[i]),
+                    }
+                )
+        return out
+
+    def to_json(self) -> dict[str, Any]:
+        """Plain JSON data: the total score, each set's name, sha256 and score, every error."""
+        return {
+            "total": self.total.to_json(),
+            "sets": [
+                {"name": s.name, "manifest_sha256": s.manifest_sha256, **sc.to_json()}
+                for s, sc in zip(self.sets, self.scores, strict=True)
+            ],
+            "errors": self.errors(),
+        }
+
+
+def evaluate_lighting(
+    model: LightingClassifier, sets: Sequence[LightingImages]
+) -> LightingEvaluation:
+    """``mhbench score-lighting``: ``model``'s accuracy and confusion matrix on each set and on all."""
+    if not sets:
+        raise UserInputError("score-lighting: give at least one dataset")
+    predicted = tuple(model.predict_features(s.features) for s in sets)
+    scores = tuple(score_lighting(model, [s]) for s in sets)
+    total = score_lighting(model, sets)
+    scores = tuple(_on_classes(sc, total.classes) for sc in scores)  # one class order
+    return LightingEvaluation(tuple(sets), predicted, scores, total)
+
+
+def _on_classes(score: LightingScore, classes: tuple[str, ...]) -> LightingScore:
+    if score.classes == classes:
+        return score
+    out = np.zeros((len(classes), len(classes)), dtype=np.int64)
+    idx = [classes.index(c) for c in score.classes]
+    out[np.ix_(idx, idx)] = score.confusion
+    return LightingScore(score.n_images, score.accuracy, out, classes)
 
 
 @dataclass(frozen=True)
