@@ -103,6 +103,7 @@ def score_predictions(
     be bound to ``dataset`` (`mhbench.dataset.truth.open_truth`); None reads
     the ground truth of the (unsealed) dataset itself. Both give the same Score.
     """
+    from mhbench.dataset.truth import open_truth
     from mhbench.metrics import (
         axis_errors,
         clear_and_matches,
@@ -112,8 +113,6 @@ def score_predictions(
         occlusion_recovery,
         prepare_sequence,
     )
-
-    from mhbench.dataset.truth import open_truth
 
     ds = Dataset.open(dataset)
     source = open_truth(truth, ds)

@@ -10,12 +10,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from test_reference_tracker import run, walking_scene
 
 import mhbench.trackers.reference.likelihood as likelihood
 from mhbench.trackers.reference.fusion import DEFAULT_RULES
 from mhbench.trackers.reference.presets import DEFAULT_TRACKER_RULES
 from mhbench.trackers.reference.tracker import ReferenceTracker
-from test_reference_tracker import run, walking_scene
 
 FLOW_ONLY = {"good/good": [0, 1], "good/bad": [0, 1], "bad/good": [0, 1], "bad/bad": [0, 1]}
 
@@ -49,7 +49,9 @@ def _broken_flow(monkeypatch: pytest.MonkeyPatch) -> None:
     """Eq. 7 broken: every distance 0.5, whatever the motion."""
     real = likelihood.flow_distances
     monkeypatch.setattr(
-        likelihood, "flow_distances", lambda cues, rects, motion: np.full_like(real(cues, rects, motion), 0.5)
+        likelihood,
+        "flow_distances",
+        lambda cues, rects, motion: np.full_like(real(cues, rects, motion), 0.5),
     )
 
 

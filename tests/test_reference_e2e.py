@@ -12,7 +12,6 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-
 from test_occupancy_kalman import E2E_SCENARIO
 
 pytestmark = pytest.mark.e2e
@@ -35,7 +34,10 @@ def _eval(dataset: Path, out: Path, *params: str) -> tuple[dict, pd.DataFrame]:
     from mhbench.cli import main
 
     args = [a for p in params for a in ("--param", p)]
-    assert main(["eval", str(dataset), "--tracker", "reference", *args, "--no-report", "-o", str(out)]) == 0
+    assert (
+        main(["eval", str(dataset), "--tracker", "reference", *args, "--no-report", "-o", str(out)])
+        == 0
+    )
     run = out / dataset.name
     return json.loads((run / "run.json").read_text()), pd.read_csv(run / "summary.csv")
 
