@@ -96,3 +96,36 @@ def test_each_preset_weighs_the_cues_with_its_own_rule_bank() -> None:
         # a newborn target is at rest (flow bad) for a frame or two, then good/good
         assert weights[-1] == pytest.approx(tuple(bank["good/good"]))
         assert set(weights) <= {tuple(bank["good/good"]), tuple(bank["good/bad"])}
+
+
+def test_redetection_restarts_a_lost_filter_at_its_detection(tmp_path, monkeypatch) -> None:
+    """Dim light (colour bad) and flow never usable: the target is lost every frame (§4.4)
+    and the paper's filter only predicts; each frame re-detection redraws its particles
+    around the detection (std 0.1 m), so it follows the walker. Without the restart it
+    stays behind."""
+    from test_reference_tracker import brightness_model
+
+    import mhbench.trackers.reference.tracker as tracker_module
+
+    model = brightness_model(tmp_path / "light.json")
+
+    def follow() -> tuple[np.ndarray, np.ndarray]:
+        scene, frames, truth = walking_scene(24, dim_from=0)
+        for plates in scene.backgrounds.values():  # the empty scene in the dim light
+            plates["good"] = (plates["good"] * 0.4).round().astype(np.uint8)
+        tracker = _paper(lighting__model=model, fusion__flow_min_speed=10.0)
+        tracker.reset(scene)
+        errors, spread = [], []
+        for f, xy in zip(frames, truth, strict=True):
+            out = tracker.step(f)
+            if out:
+                errors.append(np.hypot(out[0].x - xy[0], out[0].y - xy[1]))
+                spread.append(tracker.tracks_.bank.states[0, :, 0].std())
+        return np.array(errors), np.array(spread)
+
+    errors, spread = follow()
+    # measured: errors 0.04-0.10 m, spread 0.09-0.11 m (the restart's 0.1 m) every frame
+    assert errors.max() < 0.15 and np.abs(spread - 0.1).max() < 0.03, (errors, spread)
+    monkeypatch.setattr(tracker_module, "redetect", lambda *args, **kwargs: None)
+    errors, spread = follow()
+    assert errors.max() > 0.5  # measured: 1.26 m, the cloud spreading to 1 m
