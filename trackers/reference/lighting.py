@@ -573,7 +573,9 @@ def save_lighting_sets(
         meta = {"name": s.name, "manifest_sha256": s.manifest_sha256, "table": s.table}
         rows = [
             json.dumps(
-                [str(cam), int(f), str(c), float(lv), None if math.isnan(cl) else float(cl), h]
+                [str(cam), int(f), str(c), float(lv), None if math.isnan(cl) else float(cl), h],
+                separators=(",", ":"),
+                allow_nan=False,
             )
             for cam, f, c, lv, cl, h in zip(
                 s.cameras,
