@@ -222,7 +222,7 @@ def test_a_black_image_is_insufficient() -> None:
 #: The shipped model's accuracy on trackers/reference/data/lighting_heldout.json, as measured
 #: and documented in docs/lighting-classifier.md ("Out of its training room"); the issue's bar
 #: is 0.95. A new model or a regenerated set must update both.
-HELD_OUT_ACCURACY = 0.9618
+HELD_OUT_ACCURACY = 0.9634
 HELD_OUT_BAR = 0.95
 
 
