@@ -129,3 +129,21 @@ def test_redetection_restarts_a_lost_filter_at_its_detection(tmp_path, monkeypat
     monkeypatch.setattr(tracker_module, "redetect", lambda *args, **kwargs: None)
     errors, spread = follow()
     assert errors.max() > 0.5  # measured: 1.26 m, the cloud spreading to 1 m
+
+
+@pytest.mark.parametrize("preset", ["paper", "extended"])
+def test_a_light_change_in_an_empty_room_takes_the_image_as_the_background(preset) -> None:
+    """§4.3: "If number of targets N = 0, the background model is updated with the image".
+    A rebuild with nothing occupied is complete when it starts; its image must go into
+    the background model then (it was never installed: after a blackout the old, dark
+    reference stayed and every lit pixel became foreground)."""
+    scene, frames, _ = walking_scene(1)
+    tracker = ReferenceTracker.from_params(preset=preset, cues__histogram_scale=0.5)
+    tracker.reset(scene)
+    image = frames[0].images["cam1"]
+    dim = (image * 0.3).round().astype(np.uint8)
+    tracker.light_._start(1, dim, np.zeros(dim.shape[:2], dtype=bool))
+    model = tracker.light_.backgrounds[1]
+    assert model.plate_state(dim) == "set"
+    assert not model.apply(dim).any()  # the dim room is background now
+    assert not tracker.light_.rebuilders[1].active

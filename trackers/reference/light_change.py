@@ -185,10 +185,7 @@ class LightChange:
             reference, covered = rebuilder.reference, rebuilder.covered
             if not done:  # still occupied after rebuild_max_s: fill the rest (see _fill)
                 reference[~covered] = self._fill(c, images[c], covered, occupied[c])
-            self.backgrounds[c].set_background(reference)
-            if self.known_background[c] is None:  # else keep the cleaner first plate
-                self.known_background[c] = reference.copy()
-            rebuilder.covered[:] = True  # idle
+            self._install(c)
 
     # ---- helpers
 
@@ -198,6 +195,17 @@ class LightChange:
         self.relit[c] = self._relit(c, image, occupied) if self.params.relight else None
         self.rebuilders[c].start(image, occupied | self._unexplained(c, image))
         self.rebuild_frames[c] = 0
+        if not self.rebuilders[c].active:  # nothing occupied: N = 0, the image is the model
+            self._install(c)
+
+    def _install(self, c: int) -> None:
+        """Camera ``c``'s rebuilt reference into its background model; the rebuilder idles."""
+        rebuilder = self.rebuilders[c]
+        assert rebuilder.reference is not None and rebuilder.covered is not None
+        self.backgrounds[c].set_background(rebuilder.reference)
+        if self.known_background[c] is None:  # else keep the cleaner first plate
+            self.known_background[c] = rebuilder.reference.copy()
+        rebuilder.covered[:] = True  # idle
 
     def _relit(self, c: int, image: np.ndarray, occupied: np.ndarray) -> np.ndarray | None:
         """Camera ``c``'s first known empty background (relighting a rebuilt image would
