@@ -12,23 +12,15 @@ from typing import Any
 
 import numpy as np
 
+from mhbench.frame_trace import TargetTrace
+
 from .tracks import TrackTable
 
 __all__ = ["TARGET_KEYS", "target_rows"]
 
-TARGET_KEYS = (
-    "id",
-    "colour_distance",
-    "flow_distance",
-    "log_colour",
-    "log_flow",
-    "log_fused",
-    "log_fixed",
-    "w_colour",
-    "w_flow",
-    "lost",
-)
-"""The keys of one target's row, in order."""
+TARGET_KEYS: tuple[str, ...] = tuple(TargetTrace.__annotations__)
+"""The keys of one target's row, in order: `mhbench.frame_trace.TargetTrace`, which the
+report reads."""
 
 
 def target_rows(
