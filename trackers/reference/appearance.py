@@ -72,10 +72,8 @@ class HistogramConfig:
     region holding a sliver of the target has the target's histogram and
     matches as well as one centred on it; counted, the share of background
     tells them apart, while the background's colours (which change as the
-    target moves) still stay out of the comparison. On ``paper-five-targets``
-    the two measured alike (``benchmarks/reference_modules.py --section
-    colour``, 320x240: median error of the likelihood's peak 0.169 m with the
-    bin, 0.158 m without; 60 cases).
+    target moves) still stay out of the comparison (measured alike:
+    docs/reference-tracker.md, "Module choices, measured").
 
     ``parts``: the region is cut into this many horizontal bands of equal
     height, each with its own histogram (1: the paper's single histogram

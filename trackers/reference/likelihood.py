@@ -42,16 +42,8 @@ default). Either modality is switched off by giving it weight 0, and the
 flow is left out whenever no motion field exists (the first frame, or the
 flow method ``none``).
 
-Measured with ``benchmarks/reference_modules.py --section filter``
-(``paper-five-targets`` 320x240, filters started on the ground truth at 3
-frames, 40 frames each, 500 particles, foreground masks from the plates;
-mean x-y error): colour alone with the Gaussian form 0.157 m at λ 0.1
-(0.175 m at 0.02, 0.167 m at 0.2), with the printed Eq. 6 0.140 m, without
-occlusion weights 0.221 m; flow alone 0.288 m; colour and flow at 0.5 / 0.5
-0.153 m multiplied, 0.186 m summed as in Eq. 9. The printed Eq. 6 did a
-little better here, most in one of the three runs (0.047 against 0.089 m),
-but worse in the whole tracker (``--section tracker``); it is one
-parameter away.
+The forms and fusions are measured in docs/reference-tracker.md ("Module
+choices, measured").
 """
 
 from __future__ import annotations
@@ -107,12 +99,11 @@ class LikelihoodConfig:
 
     ``colour_lambda``: λ of Eq. 6, in units of ``B²`` (the default 0.1 makes
     a hypothesis with ``B = 0.4`` in one view e^-1.6 as likely as a perfect
-    match; measured best of 0.02, 0.1, 0.2, see the module docstring).
+    match; see docs/reference-tracker.md, "Module choices, measured").
     ``flow_lambda``: λ of Eq. 8, in units of ``F²`` (0.04: a motion
     mismatch of 20% of the box height per frame in one view costs e^-1; the
-    mean flow over a box is diluted by limbs and neighbours, and 0.0025 let
-    the flow cue pull the reference tracker off its targets: MOTA 0.845
-    against 0.888 on ``paper-five-targets``, 320x240). ``form``:
+    mean flow over a box is diluted by limbs and neighbours; a much smaller
+    λ lets the flow cue pull the filters off their targets). ``form``:
     ``gaussian`` or ``paper_log``. ``fusion``: ``product`` or ``sum`` (Eq. 9
     as printed). ``occlusion_weighting``: weigh views by their visible
     fraction (True) or equally (False). ``min_distance``: lower clip of

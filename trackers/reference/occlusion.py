@@ -23,11 +23,8 @@ Label maps are painted at ``scale`` times the image resolution (a quarter by
 default: a 640x480 camera paints 160x120 cells, where a person 5 m from a
 paper-lab camera, fx 420 px, covers about 10 x 37 of them).
 
-Measured with ``benchmarks/reference_modules.py --section occlusion`` on
-``paper-five-targets`` (320x240, 300 frames, the ground-truth boxes with
-their yaw), against the rendered visible fraction, which also counts
-furniture and walls that this test does not know: mean absolute error 0.074
-for ``hull``, 0.090 for ``obb``, 0.104 for ``aabb``.
+The regions are measured against the rendered visibility in
+docs/reference-tracker.md ("Module choices, measured").
 """
 
 from __future__ import annotations

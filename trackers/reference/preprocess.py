@@ -7,32 +7,9 @@ segmentation, the third step of §3.1.1, lives with the detection module
 (``trackers/common``); its foreground mask can be handed to the histogram and
 flow queries.
 
-Optical flow method, measured with ``benchmarks/reference_modules.py
---section flow`` on a 640x480 render of ``paper-five-targets`` (4 cameras,
-11 frame pairs, OpenCV 5.1 with 2 threads, this two-core machine while other
-jobs kept 1.5 cores busy, so wall times are about doubled; CPU time sums
-OpenCV's threads). Per camera image, flow computed at ``scale`` of the image
-size; endpoint errors (EPE) in full-resolution px/frame: on the targets,
-the mean foreground flow in each target's box against the motion of its
-projected ground-truth centre (median over 124 views); on the same frame
-shifted by a known (3.3, -2.2) px (median over the inner 60%)::
-
-    method, scale        wall ms   CPU ms   EPE targets   EPE shift
-    dis ultrafast, 0.5      3.1      1.2       0.62          0.26
-    dis ultrafast, 1        8.9      4.1       0.48          0.36
-    dis fast, 0.5           4.0      2.1       0.75          0.20
-    dis medium, 0.5        16.3      8.5       0.41          0.22
-    dis medium, 1          58.1     28.5       0.60          0.12
-    farneback, 0.5         27.0     13.4       0.36          0.13
-    farneback, 1           93.5     60.2       0.56          0.07
-
-The default is DIS ``ultrafast`` at half resolution: 11x less CPU than
-Farneback at the same resolution, 50x less than Farneback at full
-resolution, for four cameras about 5 ms of CPU a frame. Its extra 0.26
-px/frame of error on the targets does not matter to the tracker: the flow
-likelihood divides the motion mismatch by the box height (about 150 px for
-a person 5 m away) and its scale is 0.2 of that height (`likelihood`), so
-the difference is 0.002 against 0.2.
+The default optical flow, DIS ``ultrafast`` at half resolution, and why its
+error does not matter to the tracker: docs/reference-tracker.md ("Module
+choices, measured").
 """
 
 from __future__ import annotations
