@@ -16,8 +16,10 @@ Two scene-analysis units give each target a usability class per modality:
   camera's projection, and the velocity is what the filter estimates).
 
 A rule bank (Eq. 18, ``R``) maps the pair of classes to the normalised
-weights ``(W_colour, W_flow)``; `DEFAULT_RULES` is the paper's binary bank of
-Fig. 8 and a user may pass another. Both modalities ``bad`` (weights 0, 0)
+weights ``(W_colour, W_flow)``; `DEFAULT_RULES` is Fig. 8's binary bank as read
+here (the figure's numbers are not in the paper's text: each usable modality
+weighs the same, an unusable one 0; docs/reference-tracker.md, "Readings"),
+the ``paper`` preset's; a user may pass another. Both modalities ``bad`` (weights 0, 0)
 declares the target lost, which triggers re-detection.
 """
 
@@ -50,7 +52,7 @@ DEFAULT_RULES: dict[str, tuple[float, float]] = {
     "bad/good": (0.0, 1.0),
     "bad/bad": (0.0, 0.0),
 }
-"""``"<colour class>/<flow class>" -> (W_colour, W_flow)``: Fig. 8's rule bank."""
+"""``"<colour class>/<flow class>" -> (W_colour, W_flow)``: Fig. 8's rule bank, as read."""
 
 
 @dataclass(frozen=True)
