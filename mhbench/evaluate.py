@@ -30,6 +30,8 @@ __all__ = [
     "RESULT_FILES",
     "RunOutcome",
     "Score",
+    "check_output_folder",
+    "check_threshold",
     "combined_summary",
     "evaluate_run",
     "run_tracker_command",
@@ -114,18 +116,11 @@ def score_predictions(
         prepare_sequence,
     )
 
+    check_threshold(threshold_m)
     ds = Dataset.open(dataset)
     source = open_truth(truth, ds)
     pred = predictions if isinstance(predictions, pd.DataFrame) else read_predictions(predictions)
-    late = np.flatnonzero(((pred["frame"] < 0) | (pred["frame"] >= source.n_frames)).to_numpy())
-    if len(late):
-        where = predictions if isinstance(predictions, str | Path) else "predictions"
-        lines = ", ".join(f"line {i + 2} (frame {int(pred['frame'].iloc[i])})" for i in late[:5])
-        more = f" and {len(late) - 5} more" if len(late) > 5 else ""
-        raise UserInputError(
-            f"{where}: {len(late)} row(s) with frames outside the dataset's "
-            f"0..{source.n_frames - 1}: {lines}{more}"
-        )
+    _check_frames(pred, predictions, source.n_frames)
     cols = ["frame", "target_id", "x", "y", "z"]
     gt = source.trajectories()[cols]
     pred = pred[cols]
@@ -160,6 +155,37 @@ def score_predictions(
             recovery_m,
             lost_window_s,
         ),
+    )
+
+
+def check_threshold(threshold_m: float) -> None:
+    """Refuse a matching distance that is not a finite number of metres above 0."""
+    ok = isinstance(threshold_m, int | float) and not isinstance(threshold_m, bool)
+    if not (ok and np.isfinite(threshold_m) and threshold_m > 0):
+        raise UserInputError(
+            f"threshold: expected a matching distance in metres above 0, got {threshold_m!r}"
+        )
+
+
+def _check_frames(pred: pd.DataFrame, source: str | Path | pd.DataFrame, n_frames: int) -> None:
+    """Refuse rows whose frame is outside 0..n_frames-1, naming their lines in the file
+    (the table as read is sorted by frame; the file's own order gives the lines)."""
+    frames = pred["frame"].to_numpy()
+    if not ((frames < 0) | (frames >= n_frames)).any():
+        return
+    if isinstance(source, pd.DataFrame):
+        where, in_file, name = "predictions", frames, "row"
+    else:  # valid already, so a plain read of one column cannot fail
+        where, name = str(source), "line"
+        in_file = pd.read_csv(source, usecols=["frame"], dtype={"frame": "int64"})["frame"]
+        in_file = in_file.to_numpy()
+    late = np.flatnonzero((in_file < 0) | (in_file >= n_frames))
+    first = 2 if name == "line" else 0  # line 1 is the header
+    shown = ", ".join(f"{name} {i + first} (frame {int(in_file[i])})" for i in late[:5])
+    more = f" and {len(late) - 5} more" if len(late) > 5 else ""
+    raise UserInputError(
+        f"{where}: {len(late)} row(s) with frames outside the dataset's "
+        f"0..{n_frames - 1}: {shown}{more}"
     )
 
 
@@ -264,6 +290,20 @@ def write_summary(rows: list[dict[str, Any]], path: str | Path) -> None:
     """Rows of headline numbers as a CSV, atomically."""
     table = pd.DataFrame(rows).to_csv(index=False, lineterminator="\n")
     atomic_write_bytes(Path(path), table.encode())
+
+
+def check_output_folder(path: str | Path) -> None:
+    """Refuse an output folder that is a file, or lies under one (its nearest existing
+    ancestor must be a folder)."""
+    p = Path(path)
+    for here in (p, *p.parents):
+        if here.exists() or here.is_symlink():
+            if not here.is_dir():
+                what = "is" if here == p else f"lies under {here}, which is"
+                raise UserInputError(
+                    f"{p}: the output folder {what} not a folder (a file or a broken link)"
+                )
+            return
 
 
 def run_tracker_command(
@@ -378,7 +418,9 @@ def evaluate_run(
         raise UserInputError("give exactly one of a tracker name and a tracker command")
     if timeout_s is not None and timeout_s < 0:
         raise UserInputError(f"timeout must be >= 0 seconds, got {timeout_s:g}")
+    check_threshold(threshold_m)
     dataset, out = Path(dataset), Path(out_dir)
+    check_output_folder(out)
     for stale in RESULT_FILES:
         (out / stale).unlink(missing_ok=True)
     run = None

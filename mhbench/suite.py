@@ -253,13 +253,14 @@ def run_suite(
     A scenario whose run fails is listed in ``failed`` and left out of the means
     (the leaderboard says how many); the others still run.
     """
-    from mhbench.evaluate import evaluate_run
+    from mhbench.evaluate import check_threshold, evaluate_run
     from mhbench.protocol import check_protocol
     from mhbench.registry import load_tracker
 
     if (tracker is None) == (tracker_cmd is None):
         raise UserInputError("give exactly one of a tracker name and a tracker command")
     _check_rank_by(rank_by)
+    check_threshold(threshold_m)
     params = dict(params or {})
     if tracker is not None:  # refuse unknown trackers, parameters, protocols before rendering
         check_protocol(protocol, type(load_tracker(tracker, **params)), tracker)

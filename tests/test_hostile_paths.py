@@ -1,0 +1,81 @@
+"""Hostile arguments to `score` and `eval`: each exits 2 with one located message, no
+traceback (issue 14: predictions, thresholds and output folders)."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pandas as pd
+import pytest
+from tiny_dataset import write_dataset
+
+from mhbench.cli import main
+
+
+@pytest.fixture
+def dataset(tmp_path: Path) -> Path:
+    write_dataset(tmp_path / "ds")
+    return tmp_path / "ds"
+
+
+@pytest.fixture
+def predictions(dataset: Path, tmp_path: Path) -> Path:
+    """The dataset's own trajectories as predictions, a valid file."""
+    truth = pd.read_csv(dataset / "ground_truth" / "trajectories.csv")
+    path = tmp_path / "pred.csv"
+    truth[["frame", "target_id", "x", "y", "z"]].to_csv(path, index=False)
+    return path
+
+
+def _refused(capsys: pytest.CaptureFixture[str], args: list[str], *expected: str) -> str:
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    for text in expected:
+        assert text in err, err
+    return err
+
+
+@pytest.mark.parametrize("threshold", ["-1", "0", "nan", "inf"])
+def test_a_threshold_that_is_no_distance_is_refused(
+    dataset, predictions, capsys, threshold
+) -> None:
+    args = ["score", str(predictions), "--dataset", str(dataset), "--threshold", threshold]
+    _refused(capsys, args, "threshold: expected a matching distance in metres above 0")
+
+
+def test_predictions_that_are_no_regular_file_are_refused(dataset, tmp_path, capsys) -> None:
+    folder = tmp_path / "folder.csv"
+    folder.mkdir()
+    loop_a, loop_b = tmp_path / "a.csv", tmp_path / "b.csv"
+    loop_a.symlink_to(loop_b)
+    loop_b.symlink_to(loop_a)
+    fifo = tmp_path / "fifo.csv"
+    os.mkfifo(fifo)  # reading it would block for ever
+    cases = {
+        folder: "is a folder",
+        Path("/dev/zero"): "is not a regular file",
+        fifo: "is not a regular file",
+        loop_a: "cannot read table predictions",
+        tmp_path / "missing.csv": "not found",
+    }
+    for path, expected in cases.items():
+        _refused(capsys, ["score", str(path), "--dataset", str(dataset)], str(path), expected)
+
+
+def test_a_frame_out_of_range_is_reported_at_its_line(dataset, predictions, capsys) -> None:
+    rows = predictions.read_text().splitlines()
+    n_frames = 1 + max(int(r.split(",")[0]) for r in rows[1:])
+    rows.insert(3, f"{n_frames + 5},1,0.0,0.0,0.9")  # line 4 of the file, sorted last
+    predictions.write_text("\n".join(rows) + "\n")
+    err = _refused(capsys, ["score", str(predictions), "--dataset", str(dataset)])
+    assert f"line 4 (frame {n_frames + 5})" in err and "1 row(s)" in err
+
+
+def test_an_output_folder_that_is_a_file_is_refused(dataset, tmp_path, capsys) -> None:
+    blocker = tmp_path / "results"
+    blocker.write_text("not a folder")
+    args = ["eval", str(dataset), "--tracker", "oracle", "--protocol", "oracle", "-o", str(blocker)]
+    _refused(capsys, args, "lies under", "not a folder")
+    assert blocker.read_text() == "not a folder"
