@@ -27,6 +27,9 @@ __all__ = [
 
 THRESHOLD = 0.5
 _FORBIDDEN = 1e10
+DENSE_LIMIT = 4_000_000
+"""Cells of the dense (ids + ids)² cost matrix (32 MB) above which the assignment is
+solved on the ids that are ever matched only (`_sparse_assignment`)."""
 
 
 @dataclass(frozen=True)
@@ -59,8 +62,10 @@ def _assignment(seq: SequenceData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     ng, nk = seq.num_gt_ids, seq.num_tracker_ids
     p = seq.pairs
     near = p.similarity >= THRESHOLD
-    cell = p.gt_id[p.gt_row[near]] * nk + p.tracker_id[p.tracker_row[near]]
-    together = np.bincount(cell, minlength=ng * nk).reshape(ng, nk).astype(np.float64)
+    g, k = p.gt_id[p.gt_row[near]], p.tracker_id[p.tracker_row[near]]
+    if (ng + nk) ** 2 > DENSE_LIMIT:
+        return _sparse_assignment(g, k)
+    together = np.bincount(g * nk + k, minlength=ng * nk).reshape(ng, nk).astype(np.float64)
     gt_len = np.bincount(p.gt_id, minlength=ng).astype(np.float64)
     tr_len = np.bincount(p.tracker_id, minlength=nk).astype(np.float64)
     # Rows: ground-truth ids, then one dummy per predicted id; columns: predicted
@@ -76,6 +81,26 @@ def _assignment(seq: SequenceData) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     real = (rows < ng) & (cols < nk)
     rows, cols = rows[real], cols[real]
     return rows, cols, together[rows, cols]
+
+
+def _sparse_assignment(g: np.ndarray, k: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`_assignment` for many ids, from the matched (ground-truth id, predicted id) frame
+    pairs ``g``, ``k``. The dense cost is ``Σ gt_len + Σ tr_len - 2 Σ together`` over the
+    assigned pairs, so the optimum is a maximum-weight matching of ``together``: only ids
+    that are ever matched take part (the IDTP is the same; among equal assignments the
+    pair chosen may differ from the dense solve's)."""
+    pairs, count = np.unique(np.stack([g, k], axis=1), axis=0, return_counts=True)
+    if not len(pairs):
+        empty = np.zeros(0, dtype=np.int64)
+        return empty, empty, np.zeros(0)
+    rows_id, r = np.unique(pairs[:, 0], return_inverse=True)
+    cols_id, c = np.unique(pairs[:, 1], return_inverse=True)
+    together = np.zeros((len(rows_id), len(cols_id)))
+    together[r, c] = count
+    rows, cols = linear_sum_assignment(together, maximize=True)
+    real = together[rows, cols] > 0
+    rows, cols = rows[real], cols[real]
+    return rows_id[rows], cols_id[cols], together[rows, cols]
 
 
 def identity_and_mapping(seq: SequenceData) -> tuple[IdentityResult, dict[int, int]]:
