@@ -269,7 +269,7 @@ def read_calibration_json(path: StrPath) -> list[Camera]:
         document = json.loads(Path(path).read_text(encoding="utf-8"))
     except OSError as e:
         raise UserInputError(f"{path}: cannot read calibration file: {e.strerror}") from None
-    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as e:
         raise UserInputError(f"{path}: not valid JSON: {e}") from None
     if not isinstance(document, dict):
         raise UserInputError(

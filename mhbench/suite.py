@@ -324,7 +324,7 @@ def load_suite_runs(out_dir: Path) -> list[dict[str, Any]]:
     for path in sorted((out_dir / "runs").glob("*/suite.json")):
         try:
             facts = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, json.JSONDecodeError) as exc:
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
             raise UserInputError(f"{path}: cannot read ({exc})") from None
         found.append({**facts, "folder": path.parent.name})
     return found

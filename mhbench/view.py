@@ -72,7 +72,7 @@ def _read_scene_file(path: Path) -> SceneFile:
         data = json.loads(path.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise UserInputError(f"{path.parent} is not a public view: no {SCENE_FILE}") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
         raise UserInputError(f"{path}: cannot read ({exc})") from None
     if not isinstance(data, dict) or data.get("format") != VIEW_FORMAT:
         raise UserInputError(f"{path}: not a {VIEW_FORMAT} file")

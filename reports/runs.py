@@ -142,6 +142,8 @@ def _json_object(path: Path) -> dict[str, Any]:
         raise UserInputError(
             f"{path}: not valid JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})"
         ) from None
+    except RecursionError:
+        raise UserInputError(f"{path}: JSON nested too deeply to be a results file") from None
     if not isinstance(data, dict):
         raise UserInputError(f"{path}: expected a JSON object, got {type(data).__name__}")
     return data
@@ -178,6 +180,18 @@ def _text(data: dict, key: str, where: Path) -> str | None:
     return value
 
 
+def _check_run_facts(info: dict[str, Any], where: Path) -> None:
+    """The numbers of run.json the pages compute with: ``fps`` and the speeds finite and
+    above 0, each of ``step_seconds`` finite and at least 0 (when present)."""
+    for key in ("fps", "frames_per_second", "real_time_factor"):
+        value = number_at(info, key, where)
+        if value is not None and not (math.isfinite(value) and value > 0):
+            raise UserInputError(f"{where}: field {key}: expected a number above 0, got {value}")
+    steps = _number_list(info, "step_seconds", where)
+    if steps is not None and not all(math.isfinite(v) and v >= 0 for v in steps):
+        raise UserInputError(f"{where}: field step_seconds: expected seconds >= 0, finite")
+
+
 def load_run(folder: str | Path) -> Run:
     """Read one run folder (see the module docstring for what is required)."""
     from mhbench.dataset import read_predictions
@@ -188,6 +202,7 @@ def load_run(folder: str | Path) -> Run:
         raise UserInputError(f"{folder}: no {RESULTS}; is this a results folder of mhbench eval?")
     results = _json_object(results_path)
     info = _json_object(folder / RUN) if (folder / RUN).is_file() else {}
+    _check_run_facts(info, folder / RUN)
     summary = _summary_row(folder / SUMMARY) if (folder / SUMMARY).is_file() else {}
     params = info.get("params", {})
     if not isinstance(params, dict):

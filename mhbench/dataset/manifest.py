@@ -180,6 +180,8 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
         raw: Any = json.loads(text)
     except json.JSONDecodeError as e:
         raise UserInputError(f"{p}: not valid JSON ({e})") from None
+    except RecursionError:
+        raise UserInputError(f"{p}: JSON nested too deeply to be a manifest") from None
     if not isinstance(raw, dict):
         raise UserInputError(f"{p}: expected a JSON object, got {type(raw).__name__}")
     if "format_version" not in raw:

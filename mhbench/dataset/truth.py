@@ -102,7 +102,7 @@ def load_truth_manifest(path: str | os.PathLike[str]) -> TruthManifest:
         raw: Any = json.loads(text)
     except FileNotFoundError:
         raise UserInputError(f"{p.parent} is not a truth bundle: no {TRUTH_FILE}") from None
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as e:
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as e:
         raise UserInputError(f"{p}: cannot read it as JSON ({e})") from None
     if isinstance(raw, dict) and raw.get("version", TRUTH_VERSION) != TRUTH_VERSION:
         raise UserInputError(
