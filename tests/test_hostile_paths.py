@@ -84,27 +84,18 @@ def test_an_output_folder_that_is_a_file_is_refused(dataset, tmp_path, capsys) -
 DEEP = "[" * 100_000 + "]" * 100_000  # parses only with a recursion limit of 100,000
 
 
-def test_deeply_nested_json_is_refused_where_it_is_read(dataset, tmp_path, capsys) -> None:
+@pytest.fixture
+def run(dataset: Path, tmp_path: Path) -> Path:
+    """A run folder of the oracle on the dataset."""
+    args = ["eval", str(dataset), "--tracker", "oracle", "--protocol", "oracle", "--no-report"]
+    assert main([*args, "-o", str(tmp_path / "res")]) == 0
+    return tmp_path / "res" / dataset.name
+
+
+def test_deeply_nested_json_is_refused_where_it_is_read(run, dataset, tmp_path, capsys) -> None:
     from mhbench.calibration import read_calibration_json
     from mhbench.errors import UserInputError
 
-    assert (
-        main(
-            [
-                "eval",
-                str(dataset),
-                "--tracker",
-                "oracle",
-                "--protocol",
-                "oracle",
-                "--no-report",
-                "-o",
-                str(tmp_path / "res"),
-            ]
-        )
-        == 0
-    )
-    run = tmp_path / "res" / dataset.name
     results = (run / "results.json").read_text().rstrip()
     (run / "results.json").write_text(results[:-1] + f', "deep": {DEEP}}}\n')
     _refused(capsys, ["report", str(run), "-o", str(tmp_path / "site")], "nested too deeply")
@@ -118,28 +109,9 @@ def test_deeply_nested_json_is_refused_where_it_is_read(dataset, tmp_path, capsy
         read_calibration_json(calibration)
 
 
-def test_a_run_whose_fps_is_not_a_number_is_refused_by_the_report(
-    dataset, tmp_path, capsys
-) -> None:
+def test_a_run_whose_fps_is_not_a_number_is_refused_by_the_report(run, tmp_path, capsys) -> None:
     import json
 
-    assert (
-        main(
-            [
-                "eval",
-                str(dataset),
-                "--tracker",
-                "oracle",
-                "--protocol",
-                "oracle",
-                "--no-report",
-                "-o",
-                str(tmp_path / "res"),
-            ]
-        )
-        == 0
-    )
-    run = tmp_path / "res" / dataset.name
     facts = json.loads((run / "run.json").read_text())
     facts["fps"] = float("nan")
     (run / "run.json").write_text(json.dumps(facts))
