@@ -116,3 +116,19 @@ def test_a_run_whose_fps_is_not_a_number_is_refused_by_the_report(run, tmp_path,
     facts["fps"] = float("nan")
     (run / "run.json").write_text(json.dumps(facts))
     _refused(capsys, ["report", str(run), "-o", str(tmp_path / "site")], "run.json: field fps")
+
+
+@pytest.mark.parametrize("kind", ["dangling link", "link to a copy", "fifo"])
+def test_verify_refuses_a_frame_that_is_no_regular_file(dataset, tmp_path, capsys, kind):
+    """Issue 14: a dangling link gave a traceback and a FIFO hung verify."""
+    frame = sorted((dataset / "frames").rglob("*.png"))[0]
+    copy = tmp_path / "copy.png"
+    copy.write_bytes(frame.read_bytes())
+    frame.unlink()
+    if kind == "fifo":
+        os.mkfifo(frame)
+    else:
+        frame.symlink_to(copy if kind == "link to a copy" else tmp_path / "missing.png")
+    expected = "is not a regular file" if kind == "fifo" else "is a symbolic link"
+    rel = frame.relative_to(dataset).as_posix()
+    _refused(capsys, ["verify", str(dataset)], f"{rel}: {expected}")

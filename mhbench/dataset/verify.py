@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import stat
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
@@ -168,6 +169,21 @@ def _strip(message: str, path: Path) -> str:
     return message.removeprefix(prefix)
 
 
+def _not_regular(path: Path) -> str | None:
+    """Why ``path`` is not a plain file a dataset may hold (a link, a FIFO, a device), or
+    None. Checked without following links or opening the file: reading a FIFO or a
+    device would block or never end."""
+    try:
+        mode = path.lstat().st_mode
+    except OSError as exc:
+        return f"cannot be read: {exc.strerror}"
+    if stat.S_ISLNK(mode):
+        return "is a symbolic link; a dataset holds regular files only"
+    if not stat.S_ISREG(mode):
+        return "is not a regular file (a FIFO, device or socket)"
+    return None
+
+
 def _check_files(
     root: Path,
     manifest: Manifest,
@@ -178,6 +194,10 @@ def _check_files(
     for rel, digest in manifest.files.items():
         if rel not in present:
             found.add(rel, "listed in manifest.json but missing")
+            continue
+        odd = _not_regular(root / rel)
+        if odd:
+            found.add(rel, odd)
         elif check_hashes:
             actual = sha256_file(root / rel)
             if actual != digest:
@@ -370,6 +390,8 @@ def _ranges(numbers: Iterable[int]) -> str:
 
 
 def _check_png(root: Path, rel: str, size: tuple[int, int] | None, found: _Problems) -> None:
+    if _not_regular(root / rel):  # said by _check_files
+        return
     with open(root / rel, "rb") as f:
         head = f.read(24)
     got = png_size(head)
