@@ -312,6 +312,7 @@ def test_verify_reports_every_problem(dataset_root: Path) -> None:
     assert any(
         "differs from" in m and "changed after" in m for m in by_path["frames/cam1/000001.png"]
     ), text
+    assert any("a damaged PNG" in m for m in by_path["frames/cam1/000001.png"]), text
     # the missing table
     assert "required table events is missing" in by_path["ground_truth/events.csv"], text
     assert "listed in manifest.json but missing" in by_path["ground_truth/events.csv"], text
@@ -319,7 +320,7 @@ def test_verify_reports_every_problem(dataset_root: Path) -> None:
     lighting_msgs = by_path["ground_truth/lighting.csv"]
     assert any("missing column 'mean_v'" in m for m in lighting_msgs), text
     assert any("unexpected column 'mean_value'" in m for m in lighting_msgs), text
-    assert len(report.problems) == 6, text  # + lighting.csv's own sha256 mismatch
+    assert len(report.problems) == 7, text  # + lighting.csv's own sha256 mismatch
 
 
 def test_verify_reports_values_frames_and_extra_files(dataset_root: Path) -> None:

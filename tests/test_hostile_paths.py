@@ -132,3 +132,24 @@ def test_verify_refuses_a_frame_that_is_no_regular_file(dataset, tmp_path, capsy
     expected = "is not a regular file" if kind == "fifo" else "is a symbolic link"
     rel = frame.relative_to(dataset).as_posix()
     _refused(capsys, ["verify", str(dataset)], f"{rel}: {expected}")
+
+
+@pytest.mark.parametrize("damage", ["truncated", "bit flipped"])
+def test_verify_decodes_what_a_recomputed_hash_would_hide(dataset, capsys, damage) -> None:
+    """Issue 14: a damaged frame whose manifest hash was updated passed verify."""
+    import hashlib
+    import json
+
+    frame = sorted((dataset / "frames").rglob("*.png"))[0]
+    data = frame.read_bytes()
+    if damage == "truncated":
+        data = data[: len(data) // 2]
+    else:
+        i = data.index(b"IDAT") + 8  # inside the first image chunk
+        data = data[:i] + bytes([data[i] ^ 0x10]) + data[i + 1 :]
+    frame.write_bytes(data)
+    manifest = json.loads((dataset / "manifest.json").read_text())
+    rel = frame.relative_to(dataset).as_posix()
+    manifest["files"][rel] = hashlib.sha256(data).hexdigest()
+    (dataset / "manifest.json").write_text(json.dumps(manifest))
+    _refused(capsys, ["verify", str(dataset)], f"{rel}: a damaged PNG")

@@ -402,6 +402,25 @@ def _check_png(root: Path, rel: str, size: tuple[int, int] | None, found: _Probl
             rel,
             f"image is {got[0]}x{got[1]} px; calibration.json says {size[0]}x{size[1]}",
         )
+    else:
+        damage = _png_damage(root / rel)
+        if damage:
+            found.add(rel, f"a damaged PNG ({damage}): truncated or changed after writing")
+
+
+def _png_damage(path: Path) -> str | None:
+    """What is wrong with the PNG at ``path`` (a chunk's CRC, a truncation), or None.
+    Pillow's ``verify`` reads every chunk and checks its CRC without decoding the
+    pixels (under a millisecond for a 320x240 frame): a frame whose manifest hash was
+    recomputed after the damage is still caught."""
+    from PIL import Image
+
+    try:
+        with Image.open(path) as image:
+            image.verify()
+    except Exception as exc:  # Pillow raises OSError, SyntaxError, ValueError, ...
+        return str(exc) or type(exc).__name__
+    return None
 
 
 def _check_frames(
