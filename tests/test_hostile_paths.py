@@ -153,3 +153,17 @@ def test_verify_decodes_what_a_recomputed_hash_would_hide(dataset, capsys, damag
     manifest["files"][rel] = hashlib.sha256(data).hexdigest()
     (dataset / "manifest.json").write_text(json.dumps(manifest))
     _refused(capsys, ["verify", str(dataset)], f"{rel}: a damaged PNG")
+
+
+def test_a_scenario_not_in_utf8_is_refused_at_its_first_foreign_byte(tmp_path, capsys) -> None:
+    """Issue 14: UTF-16 and Latin-1 files were refused without a location, and a Latin-1
+    base of ``extends`` gave a traceback."""
+    utf16 = tmp_path / "utf16.yaml"
+    utf16.write_text("extends: smoke\nname: x\n", encoding="utf-16")
+    _refused(capsys, ["validate", str(utf16)], f"{utf16}:1:1: byte 0xff", "UTF-16 byte-order mark")
+    latin = tmp_path / "latin.yaml"
+    latin.write_bytes(b"extends: smoke\nname: caf\xe9\n")
+    _refused(capsys, ["validate", str(latin)], f"{latin}:2:10: byte 0xe9 is not UTF-8")
+    child = tmp_path / "child.yaml"
+    child.write_text("extends: latin.yaml\nname: child\n", encoding="utf-8")
+    _refused(capsys, ["validate", str(child)], f"{latin}:2:10: byte 0xe9 is not UTF-8")

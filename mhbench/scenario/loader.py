@@ -203,6 +203,31 @@ def _resolve_base(ref: Any, file: Path, source: YamlSource) -> Path:
         raise ScenarioError(file, [f"{where}: {exc}"]) from None
 
 
+_BOMS = {b"\xff\xfe": "UTF-16", b"\xfe\xff": "UTF-16", b"\xef\xbb\xbf": "UTF-8 with a BOM"}
+
+
+def read_scenario_text(file: Path) -> str:
+    """The text of a scenario file, which must be UTF-8; a file in another encoding is
+    refused at the line and column of its first byte that is not UTF-8."""
+    try:
+        data = file.read_bytes()
+    except FileNotFoundError:
+        raise UserInputError(f"{file}: no such scenario file.") from None
+    except OSError as exc:
+        raise UserInputError(f"{file}: cannot read the scenario ({exc.strerror}).") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = data.count(b"\n", 0, exc.start) + 1
+        column = exc.start - (data.rfind(b"\n", 0, exc.start) + 1) + 1
+        bom = next((name for mark, name in _BOMS.items() if data.startswith(mark)), None)
+        hint = f" (the file starts with a {bom} byte-order mark)" if bom else ""
+        raise UserInputError(
+            f"{file}:{line}:{column}: byte 0x{data[exc.start]:02x} is not UTF-8{hint}; "
+            "scenario files are UTF-8 text."
+        ) from None
+
+
 def _with_bases(
     data: dict[str, Any], file: Path, source: YamlSource, chain: tuple[Path, ...]
 ) -> dict[str, Any]:
@@ -213,7 +238,7 @@ def _with_bases(
     if base_file in chain:
         names = " -> ".join(p.name for p in (*chain, base_file))
         raise ScenarioError(file, [f"{file}: `extends` forms a cycle ({names})."])
-    base_source = parse_yaml(base_file.read_text(encoding="utf-8"), base_file)
+    base_source = parse_yaml(read_scenario_text(base_file), base_file)
     if not isinstance(base_source.data, dict):
         raise ScenarioError(
             base_file, [f"{base_file}: a base must be a mapping of scenario fields."]
@@ -282,12 +307,7 @@ def load_scenarios(path: str | Path, *, text: str | None = None) -> list[LoadedS
     """
     file = Path(path)
     if text is None:
-        try:
-            text = file.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise UserInputError(f"{file}: no such scenario file.") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise UserInputError(f"{file}: cannot read the scenario ({exc}).") from None
+        text = read_scenario_text(file)
     source = parse_yaml(text, file)
     data = source.data
     if not isinstance(data, dict):
