@@ -167,3 +167,21 @@ def test_a_scenario_not_in_utf8_is_refused_at_its_first_foreign_byte(tmp_path, c
     child = tmp_path / "child.yaml"
     child.write_text("extends: latin.yaml\nname: child\n", encoding="utf-8")
     _refused(capsys, ["validate", str(child)], f"{latin}:2:10: byte 0xe9 is not UTF-8")
+
+
+@pytest.mark.parametrize("value", [".nan", ".inf", "-.inf"])
+def test_a_number_that_is_not_finite_is_refused_where_it_stands(tmp_path, capsys, value):
+    """Issue 14: NaN and infinities passed validation (an offset, a yaw, a joint)."""
+    from mhbench.scenario import builtin_path
+
+    text = builtin_path("paper-identical-pair").read_text(encoding="utf-8")
+    assert "offset_m: 0.55" in text
+    path = tmp_path / "bad.yaml"
+    path.write_text(text.replace("offset_m: 0.55", f"offset_m: {value}"), encoding="utf-8")
+    line = next(i for i, row in enumerate(path.read_text().splitlines(), 1) if "offset_m:" in row)
+    _refused(
+        capsys,
+        ["validate", str(path)],
+        f"{path}:{line}:",
+        "motion.offset_m: Input should be a finite number",
+    )

@@ -27,7 +27,9 @@ __all__ = [
 class Model(BaseModel):
     """Base of every scenario model: unknown keys are errors, values are frozen."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+    model_config = ConfigDict(
+        extra="forbid", frozen=True, validate_default=True, allow_inf_nan=False
+    )
 
 
 def _finite(v: float) -> float:
