@@ -185,3 +185,13 @@ def test_a_number_that_is_not_finite_is_refused_where_it_stands(tmp_path, capsys
         f"{path}:{line}:",
         "motion.offset_m: Input should be a finite number",
     )
+
+
+def test_a_human_id_beyond_the_limit_is_refused(tmp_path, capsys) -> None:
+    """Issue 14: ids beyond 2^63 passed validation."""
+    from mhbench.scenario import builtin_path
+
+    text = builtin_path("smoke").read_text(encoding="utf-8")
+    path = tmp_path / "big.yaml"
+    path.write_text(text.replace("  - id: 2\n", f"  - id: {2**63}\n"), encoding="utf-8")
+    _refused(capsys, ["validate", str(path)], "humans[1].id: expected a value at most 2147483647")

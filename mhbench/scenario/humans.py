@@ -24,6 +24,9 @@ __all__ = [
     "Waypoint",
 ]
 
+MAX_HUMAN_ID = 2**31 - 1
+"""Largest human id: enough for any scene, and within the 32-bit ids other tools read."""
+
 
 class Body(Model):
     """The body model; its box (width x depth x height) is the tracker's target shape."""
@@ -175,7 +178,11 @@ Motion = Annotated[PathMotion | Wander | Stand | Follow | SideBySide, Field(disc
 class Human(Model):
     """One target: id, body, appearance and motion."""
 
-    id: int = Field(ge=0, description="Unique target id (the ground-truth target_id).")
+    id: int = Field(
+        ge=0,
+        le=MAX_HUMAN_ID,
+        description="Unique target id (the ground-truth target_id), 0 to 2^31 - 1.",
+    )
     body: Body = Field(Body(), description="Body model and size.")
     appearance: Appearance = Field(
         ColorAppearance(upper=(0.7, 0.1, 0.1), lower=(0.1, 0.1, 0.3)),

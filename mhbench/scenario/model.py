@@ -69,7 +69,7 @@ class Scenario(Model):
         description="Built-in base (e.g. 'paper-lab') or scenario name, or a .yaml file next to "
         "this one, that this file is merged over (mappings merge, lists replace).",
     )
-    seed: int = Field(0, ge=0, description="Seed of every random choice.")
+    seed: int = Field(0, ge=0, le=2**63 - 1, description="Seed of every random choice.")
     duration_s: Positive = Field(description="Length, seconds.")
     fps: float = Field(15.0, gt=0, le=240, description="Frames per second; frame i is at i / fps.")
     room: Room = Field(Room(), description="The lab.")
