@@ -23,6 +23,7 @@ scores any model on it. The datasets must not be ones the model was trained on.
 from __future__ import annotations
 
 import argparse
+import os
 import shlex
 import sys
 import zlib
@@ -47,6 +48,22 @@ def near_border(images: LightingImages) -> np.ndarray:
         return ((level >= 0.3 / 1.25) & (level <= 0.3 * 1.25)) | (np.abs(clipped - 0.5) <= 0.05)
 
 
+def _portable(datasets: list[Path]) -> list[str]:
+    """The dataset folders as recorded in the provenance: relative to their common
+    folder, written ``DATA/...`` (no path of the machine that drew the set)."""
+    folders = [p.resolve() for p in datasets]
+    root = Path(os.path.commonpath([p.parent for p in folders]))
+    return [f"DATA/{p.relative_to(root).as_posix()}" for p in folders]
+
+
+def _relative(path: Path) -> str:
+    """``path`` relative to the working folder when inside it, else its file name."""
+    try:
+        return path.resolve().relative_to(Path.cwd()).as_posix()
+    except ValueError:
+        return path.name
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("datasets", nargs="+", type=Path, help="dataset folders")
@@ -60,8 +77,8 @@ def main(argv: list[str] | None = None) -> int:
         [
             "python",
             "benchmarks/lighting_heldout.py",
-            *map(str, args.datasets),
-            *["-o", str(args.output), *options, "--seed", str(args.seed)],
+            *_portable(args.datasets),
+            *["-o", _relative(args.output), *options, "--seed", str(args.seed)],
         ]
     )
     try:
