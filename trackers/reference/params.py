@@ -16,7 +16,7 @@ Units: metres, seconds, pixels.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -424,8 +424,3 @@ def resolve(preset: str, groups: Mapping[str, Any]) -> ReferenceConfig:
             f"<= box__height_m ({config.box.height_m}), got {config.detection.legs_band_m!r}"
         )
     return config
-
-
-def field_names(group: str) -> list[str]:
-    """The fields of group ``group``, in order."""
-    return [f.name for f in fields(GROUPS[group])]
