@@ -7,7 +7,6 @@ TrackEval does (counts summed, scores recomputed).
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import shlex
 import subprocess
@@ -22,6 +21,7 @@ import pandas as pd
 from mhbench.dataset import Dataset, read_predictions
 from mhbench.dataset.atomic import atomic_write_bytes
 from mhbench.errors import MhbenchError, UserInputError
+from mhbench.jsonable import jsonable
 
 if TYPE_CHECKING:
     from mhbench.harness import RunResult
@@ -225,24 +225,6 @@ def combined_summary(scores: Sequence[Score]) -> dict[str, float]:
     return headline(c, i, h, rmse)
 
 
-def _plain(value: Any) -> Any:
-    if dataclasses.is_dataclass(value):
-        out = {f.name: _plain(getattr(value, f.name)) for f in dataclasses.fields(value)}
-        for name in dir(type(value)):
-            if isinstance(getattr(type(value), name, None), property):
-                out[name] = _plain(getattr(value, name))
-        return out
-    if isinstance(value, dict):
-        return {str(k): _plain(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_plain(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    return value
-
-
 def write_score(
     score: Score,
     out_dir: str | Path,
@@ -257,7 +239,7 @@ def write_score(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     row = summary_row(name, score, run, protocol, suite)
-    facts = {**_plain(score), "protocol": row["protocol"], "suite": row["suite"]}
+    facts = {**jsonable(score), "protocol": row["protocol"], "suite": row["suite"]}
     blob = json.dumps(facts, indent=1, sort_keys=True, allow_nan=True) + "\n"
     atomic_write_bytes(out / "results.json", blob.encode())
     write_summary([row], out / "summary.csv")

@@ -34,6 +34,7 @@ import pandas as pd
 from mhbench.dataset import Dataset, MultiViewFrame, write_predictions
 from mhbench.dataset.atomic import atomic_write_bytes
 from mhbench.errors import MhbenchError
+from mhbench.jsonable import jsonable
 from mhbench.protocol import DEFAULT_PROTOCOL, check_protocol, public_view
 from mhbench.tracker import SceneInfo, Tracker
 from mhbench.view import PublicView
@@ -211,22 +212,6 @@ def track_view(tracker: Tracker, view: str | Path, progress: bool = False) -> Tr
     )
 
 
-def _plain(value: object) -> object:
-    """``value`` with numpy scalars and arrays as Python ones, tuples as lists and
-    non-finite floats as None (JSON has no NaN)."""
-    if isinstance(value, np.ndarray):
-        value = value.tolist()
-    elif isinstance(value, np.generic):
-        value = value.item()
-    if isinstance(value, float):
-        return value if np.isfinite(value) else None
-    if isinstance(value, dict):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_plain(v) for v in value]
-    return value
-
-
 def _trace_json(trace: object, label: str, frame: int) -> str:
     """The ``frame_trace_`` of one step as compact JSON with sorted keys; raises
     `TrackerFailed` when it is neither None nor a JSON-serialisable dict."""
@@ -236,7 +221,9 @@ def _trace_json(trace: object, label: str, frame: int) -> str:
             f"dict or None (at frame {frame})"
         )
     try:
-        return json.dumps(_plain(trace), sort_keys=True, separators=(",", ":"), allow_nan=False)
+        return json.dumps(
+            jsonable(trace, finite=True), sort_keys=True, separators=(",", ":"), allow_nan=False
+        )
     except (TypeError, ValueError) as exc:
         raise TrackerFailed(
             f"tracker {label!r} set a frame_trace_ that is not JSON ({exc}) (at frame {frame})"
