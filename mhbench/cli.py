@@ -167,6 +167,19 @@ def _frames(value: str | None, option: str = "--frames") -> tuple[int, int] | No
     return a, b
 
 
+ExecutorOption = Annotated[
+    str,
+    typer.Option(
+        help="Where shards render and trackers run: local (this machine: --workers "
+        "processes) or ray (a Ray cluster; pip install mhbench[ray]). The outputs are the same."
+    ),
+]
+AddressOption = Annotated[
+    str | None,
+    typer.Option(help="--executor ray: the cluster's address (default: start a local one)."),
+]
+
+
 @app.command()
 def generate(
     scenario: Annotated[str, typer.Argument(help="Scenario file or built-in scenario name.")],
@@ -204,17 +217,8 @@ def generate(
             "goes to SEAL/<name> (score it with --truth SEAL)."
         ),
     ] = None,
-    executor: Annotated[
-        str,
-        typer.Option(
-            help="Where shards render: local (--workers processes) or ray (a Ray cluster; "
-            "pip install mhbench[ray]). The dataset is the same."
-        ),
-    ] = "local",
-    address: Annotated[
-        str | None,
-        typer.Option(help="--executor ray: the cluster's address (default: start a local one)."),
-    ] = None,
+    executor: ExecutorOption = "local",
+    address: AddressOption = None,
 ) -> None:
     """Render a scenario (every variant of a sweep) into dataset folders with ground truth."""
     from mhbench.generate import GenerateOptions, generate_all
@@ -327,11 +331,17 @@ def eval_(
             "datasets (what generate --seal writes)."
         ),
     ] = None,
+    executor: ExecutorOption = "local",
+    address: AddressOption = None,
+    workers: Annotated[
+        int, typer.Option(help="--executor local: runs at once (one per dataset).", min=1)
+    ] = 1,
 ) -> None:
     """Run a tracker on the public view of datasets (what --protocol allows) and score it;
     results per dataset in OUTPUT/<dataset name>/, one summary row per dataset (and their
     combination) in OUTPUT/summary.csv, and an HTML report in OUTPUT/report/."""
     from mhbench.evaluate import RunConfig, RunOutcome, evaluate_runs
+    from mhbench.executor import make_executor
 
     if (tracker is None) == (tracker_cmd is None):
         raise MhbenchError(
@@ -362,7 +372,8 @@ def eval_(
         threshold_m=threshold,
         truth=truth,
     )
-    result = evaluate_runs(datasets, output, config, report=report, on_run=show)
+    runner = make_executor(executor, workers, address)
+    result = evaluate_runs(datasets, output, config, executor=runner, report=report, on_run=show)
     if result.report is not None:
         typer.echo(f"report: {result.report}")
     if result.failed:
@@ -396,6 +407,8 @@ def suite(
     blender: Annotated[
         Path | None, typer.Option(help="A Blender executable to use instead of the bpy module.")
     ] = None,
+    executor: ExecutorOption = "local",
+    address: AddressOption = None,
 ) -> None:
     """Generate a suite's datasets (what is not cached), run one tracker configuration on
     every scenario, and write OUTPUT/leaderboard.md with means and bootstrap intervals."""
@@ -424,6 +437,8 @@ def suite(
         blender=blender,
         rank_by=rank_by,
         echo=typer.echo,
+        executor=executor,
+        address=address,
     )
     board = output / "leaderboard.md"
     means = result.means()

@@ -7,11 +7,13 @@ TrackEval does (counts summed, scores recomputed).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import shlex
 import subprocess
+import tempfile
 import time
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, cast
@@ -22,6 +24,7 @@ import pandas as pd
 from mhbench.dataset import Dataset, read_predictions
 from mhbench.dataset.atomic import atomic_write_bytes
 from mhbench.errors import MhbenchError, UserInputError
+from mhbench.executor import Executor, LocalExecutor, Report
 from mhbench.harness import RUN_FILES
 from mhbench.jsonable import jsonable
 
@@ -507,11 +510,67 @@ class EvalReport:
         return tuple(o for o in self.outcomes if o.status != "ok")
 
 
+@dataclass(frozen=True)
+class _RunTask:
+    """One `evaluate_run` as an executor's task (`evaluate_runs`): ``dataset`` and ``out``
+    as the driver names them; a remote task runs in the driver's folder ``cwd`` (which a
+    shared file system gives every node), so relative paths and commands mean the same."""
+
+    index: int
+    dataset: Path
+    out: Path
+    config: RunConfig
+    cwd: Path
+    remote: bool
+    progress: bool
+
+
+@dataclass(frozen=True)
+class _RunDone:
+    """A `_RunTask`'s outcome, its seconds, and (remote) its run folder's files by path."""
+
+    outcome: RunOutcome
+    seconds: float
+    files: dict[str, bytes]
+
+
+def _run_task(task: _RunTask, report: Report) -> _RunDone:
+    """`evaluate_run` of ``task``: into its run folder when local; when remote, into a
+    temporary folder of the node whose files come back to the driver (Ray's object store)."""
+    t0 = time.perf_counter()
+    if not task.remote:
+        outcome = evaluate_run(task.dataset, task.out, task.config, progress=task.progress)
+        return _RunDone(outcome, time.perf_counter() - t0, {})
+    with (
+        tempfile.TemporaryDirectory(prefix="mhbench-eval-") as tmp,
+        contextlib.chdir(task.cwd),
+    ):
+        outcome = evaluate_run(task.dataset, Path(tmp), task.config, progress=False)
+        files = {
+            p.relative_to(tmp).as_posix(): p.read_bytes()
+            for p in sorted(Path(tmp).rglob("*"))
+            if p.is_file()
+        }
+    return _RunDone(outcome, time.perf_counter() - t0, files)
+
+
+def _write_run_folder(out: Path, files: dict[str, bytes]) -> None:
+    """A remote run's files, written by the driver into ``out`` (each atomically), after
+    removing what an earlier run left there (as `evaluate_run` does)."""
+    check_output_folder(out)
+    out.mkdir(parents=True, exist_ok=True)
+    for stale in RESULT_FILES:
+        (out / stale).unlink(missing_ok=True)
+    for name, blob in files.items():
+        atomic_write_bytes(out / name, blob)
+
+
 def evaluate_runs(
     datasets: Iterable[str | Path],
     output: str | Path,
     config: RunConfig,
     *,
+    executor: Executor | None = None,
     summary: bool = True,
     report: bool = True,
     progress: bool = True,
@@ -522,20 +581,38 @@ def evaluate_runs(
     (a row per run and, with two or more scored, their combination) when ``summary``,
     and the HTML report in ``output/report/`` when ``report`` and a run was scored.
 
+    The runs are ``executor``'s tasks (default: one at a time in this process, with the
+    harness's progress bar when ``progress``); a remote executor's runs come back as
+    files the driver writes, so the run folders are the same bytes wherever they ran.
     ``datasets`` is read one at a time as the runs go, so a caller may produce each
     dataset just before its run; ``on_run`` is called with each outcome as it comes (the
-    caller's display). A failed run is in the report (``failed``), not raised.
+    caller's display; in the order runs finish). A failed run is in the report
+    (``failed``), not raised.
     """
     output = Path(output)
-    outcomes: list[RunOutcome] = []
+    runner = executor if executor is not None else LocalExecutor(1)
+    alone = isinstance(runner, LocalExecutor) and runner.workers == 1
+
+    def tasks() -> Iterator[_RunTask]:
+        for i, ds in enumerate(datasets):
+            out = output / Path(ds).name
+            check_output_folder(out)  # before the run, wherever it goes
+            yield _RunTask(i, Path(ds), out, config, Path.cwd(), runner.remote, progress and alone)
+
+    done: dict[int, RunOutcome] = {}
     seconds = 0.0
-    for ds in datasets:
-        t0 = time.perf_counter()
-        outcome = evaluate_run(ds, output / Path(ds).name, config, progress=progress)
-        seconds += time.perf_counter() - t0
-        outcomes.append(outcome)
+    for finished in runner.map(_run_task, tasks()):
+        if finished.error is not None:  # not a failed run: the output folder cannot be one
+            raise finished.error
+        assert finished.value is not None
+        result, task = finished.value, finished.task
+        if task.remote:
+            _write_run_folder(task.out, result.files)
+        seconds += result.seconds
+        done[task.index] = result.outcome
         if on_run is not None:
-            on_run(outcome)
+            on_run(result.outcome)
+    outcomes = [done[i] for i in sorted(done)]
     scores = [o.score for o in outcomes if o.score is not None]
     combined = None
     if len(scores) > 1:

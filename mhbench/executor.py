@@ -2,7 +2,8 @@
 
 A task is a picklable value and ``fn`` a module-level function of
 ``(task, report)``; the executor runs ``fn`` for every task and yields each
-as it finishes. ``report(*event)`` hands an event to the driver's
+as it finishes. Tasks are taken from their iterable as the run goes (a caller
+may produce each just before it is needed, as a suite renders its datasets). ``report(*event)`` hands an event to the driver's
 ``on_progress(task, *event)``: the local executor calls it as it happens (in
 the task's driver thread); Ray cannot stream, so there ``report`` does
 nothing and the caller does on the driver, after the task, what the events
@@ -14,10 +15,10 @@ from __future__ import annotations
 
 import os
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import ThreadPoolExecutor, as_completed
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import ClassVar
 
 from mhbench.errors import UserInputError
 
@@ -42,6 +43,9 @@ class Executor(ABC):
     name: ClassVar[str]
     streams: ClassVar[bool]
     """Whether ``report`` reaches ``on_progress`` while a task runs."""
+    remote: ClassVar[bool]
+    """Whether a task may run on another machine: it then sees the driver's files only
+    through a shared file system, and what it returns comes back through the executor."""
 
     @property
     @abstractmethod
@@ -52,7 +56,7 @@ class Executor(ABC):
     def map[T, R](
         self,
         fn: Callable[[T, Report], R],
-        tasks: Sequence[T],
+        tasks: Iterable[T],
         on_progress: Callable[..., None] | None = None,
     ) -> Iterator[Finished[T, R]]:
         """Run ``fn(task, report)`` for every task; yield each as it finishes (any order)."""
@@ -71,6 +75,7 @@ class LocalExecutor(Executor):
 
     name = "local"
     streams = True
+    remote = False
 
     def __init__(self, workers: int = 1) -> None:
         self.workers = max(1, workers)
@@ -82,7 +87,7 @@ class LocalExecutor(Executor):
     def map[T, R](
         self,
         fn: Callable[[T, Report], R],
-        tasks: Sequence[T],
+        tasks: Iterable[T],
         on_progress: Callable[..., None] | None = None,
     ) -> Iterator[Finished[T, R]]:
         def reporter(task: T) -> Report:
@@ -90,22 +95,37 @@ class LocalExecutor(Executor):
                 return lambda *event: None
             return lambda *event: on_progress(task, *event)
 
+        todo = iter(tasks)
         with ThreadPoolExecutor(max_workers=self.workers) as pool:
-            futures = {pool.submit(fn, task, reporter(task)): task for task in tasks}
-            for fut in as_completed(futures):
-                task = futures[fut]
-                try:
-                    yield Finished(task, fut.result())
-                except Exception as exc:
-                    yield Finished(task, error=exc)
+            running: dict[Future[R], T] = {}
+
+            def submit_next() -> None:  # the next task only when a worker is free
+                for task in todo:
+                    running[pool.submit(fn, task, reporter(task))] = task
+                    return
+
+            for _ in range(self.workers):
+                submit_next()
+            while running:
+                done, _ = wait(running, return_when=FIRST_COMPLETED)
+                for fut in done:
+                    task = running.pop(fut)
+                    try:
+                        yield Finished(task, fut.result())
+                    except Exception as exc:
+                        yield Finished(task, error=exc)
+                    submit_next()  # after the caller has had the result (a suite shows it)
 
 
 EXECUTORS = ("local", "ray")
 
 
-def make_executor(name: str, workers: int = 1, address: str | None = None, **kw: Any) -> Executor:
-    """The executor called ``name``: ``local`` (``workers`` processes) or ``ray`` (the
-    cluster at ``address``, or a local one when None; needs ``pip install mhbench[ray]``)."""
+def make_executor(
+    name: str, workers: int = 1, address: str | None = None, *, gpus_per_task: int = 0
+) -> Executor:
+    """The executor called ``name``: ``local`` (``workers`` processes, sharing the machine's
+    GPUs) or ``ray`` (the cluster at ``address``, or a local one when None, each task
+    asking for ``gpus_per_task`` GPUs; needs ``pip install mhbench[ray]``)."""
     if name == "local":
         if address is not None:
             raise UserInputError("--address is for --executor ray; the local executor has none")
@@ -113,5 +133,5 @@ def make_executor(name: str, workers: int = 1, address: str | None = None, **kw:
     if name == "ray":
         from mhbench.ray_executor import RayExecutor  # imports ray: only when asked for
 
-        return RayExecutor(address=address, **kw)
+        return RayExecutor(address=address, gpus_per_task=gpus_per_task)
     raise UserInputError(f"--executor {name!r}: expected one of {', '.join(EXECUTORS)}")

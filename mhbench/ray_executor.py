@@ -13,7 +13,7 @@ last attempt's).
 from __future__ import annotations
 
 import shutil
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
@@ -54,17 +54,26 @@ def _attempt[T, R](fn: Callable[[T, Report], R], task: T) -> R:
 
 class RayExecutor(Executor):
     """Tasks on the Ray cluster at ``address`` (joined, or a local one started, when this
-    process has not called ``ray.init`` itself); ``cpus_per_task`` CPUs each."""
+    process has not called ``ray.init`` itself); ``cpus_per_task`` CPUs and
+    ``gpus_per_task`` GPUs each (Ray places a task only where they are free)."""
 
     name = "ray"
     streams = False
+    remote = True
 
     def __init__(
-        self, address: str | None = None, cpus_per_task: int = 1, max_retries: int = 2
+        self,
+        address: str | None = None,
+        cpus_per_task: int = 1,
+        max_retries: int = 2,
+        gpus_per_task: int = 0,
     ) -> None:
-        if cpus_per_task < 1 or max_retries < 0:
-            raise UserInputError("the Ray executor needs cpus_per_task >= 1 and max_retries >= 0")
+        if cpus_per_task < 1 or max_retries < 0 or gpus_per_task < 0:
+            raise UserInputError(
+                "the Ray executor needs cpus_per_task >= 1, gpus_per_task >= 0 and max_retries >= 0"
+            )
         self.address, self._cpus, self.max_retries = address, cpus_per_task, max_retries
+        self.gpus_per_task = gpus_per_task
         if not ray.is_initialized():
             ray.init(address=address, include_dashboard=False, log_to_driver=False)
 
@@ -75,22 +84,36 @@ class RayExecutor(Executor):
     def map[T, R](
         self,
         fn: Callable[[T, Report], R],
-        tasks: Sequence[T],
+        tasks: Iterable[T],
         on_progress: Callable[..., None] | None = None,
     ) -> Iterator[Finished[T, R]]:
-        remote: Any = ray.remote(_attempt).options(
-            num_cpus=self._cpus, max_retries=self.max_retries, retry_exceptions=[WorkerFailed]
-        )
-        refs = {remote.remote(fn, task): task for task in tasks}
-        pending = list(refs)
+        remote: Any = ray.remote(_attempt).options(**self.task_options())
+        refs: dict[Any, T] = {}
+        pending: list[Any] = []
         try:
+            for task in tasks:  # submitted as they come; finished ones yielded meanwhile
+                ref = remote.remote(fn, task)
+                refs[ref] = task
+                pending.append(ref)
+                ready, pending = ray.wait(pending, num_returns=len(pending), timeout=0)
+                for done in ready:
+                    yield self._finished(refs[done], done)
             while pending:
                 ready, pending = ray.wait(pending, num_returns=1)
-                for ref in ready:
-                    yield self._finished(refs[ref], ref)
+                for done in ready:
+                    yield self._finished(refs[done], done)
         finally:
             for ref in pending:  # the driver stopped early: do not leave tasks running
                 ray.cancel(ref, force=True)
+
+    def task_options(self) -> dict[str, Any]:
+        """The options of every task: its resources and how often a failure is retried."""
+        return {
+            "num_cpus": self._cpus,
+            "num_gpus": self.gpus_per_task,
+            "max_retries": self.max_retries,
+            "retry_exceptions": [WorkerFailed],
+        }
 
     def _finished[T, R](self, task: T, ref: Any) -> Finished[T, R]:
         try:

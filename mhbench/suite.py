@@ -167,9 +167,12 @@ def prepare_dataset(
     quick: bool,
     workers: int = 1,
     blender: Path | None = None,
+    executor: str = "local",
+    address: str | None = None,
 ) -> tuple[Path, float]:
     """The dataset of ``scenario`` under ``data_dir / ('quick' | 'full')``, generated unless
-    a verified dataset of exactly this scenario and preset is there already.
+    a verified dataset of exactly this scenario and preset is there already (its shards
+    rendered by the executor named ``executor``, `mhbench.executor.make_executor`).
 
     Returns its folder and the seconds spent generating (0 when cached).
     """
@@ -199,6 +202,8 @@ def prepare_dataset(
         blender=blender,
         resume=True,
         overwrite=dataset.exists(),
+        executor=executor,
+        address=address,
     )
     with progress_display(loaded.scenario.name) as bar:
         result = generate(loaded, folder, opts, progress_bar=bar)
@@ -251,15 +256,20 @@ def run_suite(
     blender: Path | None = None,
     rank_by: str = "MOTA",
     echo: Callable[[str], None] = print,
+    executor: str = "local",
+    address: str | None = None,
 ) -> SuiteRun:
     """Generate what is not cached, run the configuration on every scenario of ``suite``
     under ``protocol``, write ``out_dir/runs/<configuration>/`` and the leaderboard
-    (`write_leaderboard`, ranked by ``rank_by``).
+    (`write_leaderboard`, ranked by ``rank_by``). ``executor``: where shards render and
+    the runs go (`mhbench.executor.make_executor`; ``ray`` at ``address``): a run starts
+    as soon as its dataset is there, while the next renders.
 
     A scenario whose run fails is listed in ``failed`` and left out of the means
     (the leaderboard says how many); the others still run.
     """
     from mhbench.evaluate import RunConfig, evaluate_runs
+    from mhbench.executor import make_executor
     from mhbench.protocol import check_protocol
     from mhbench.registry import load_tracker
 
@@ -289,19 +299,31 @@ def run_suite(
         for i, sc in enumerate(suite.scenarios, 1):
             echo(f"[{i}/{len(suite.scenarios)}] {sc.name}")
             dataset, seconds = prepare_dataset(
-                sc, data, quick=quick, workers=workers, blender=blender
+                sc,
+                data,
+                quick=quick,
+                workers=workers,
+                blender=blender,
+                executor=executor,
+                address=address,
             )
             generate_s += seconds
             yield dataset
 
     def show(outcome: RunOutcome) -> None:
         if outcome.status != "ok":
-            echo(f"  failed: {outcome.error}")
+            echo(f"  {outcome.name} failed: {outcome.error}")
         else:
             r = outcome.row
-            echo(f"  MOTA {r['MOTA']:.3f}, IDF1 {r['IDF1']:.3f}, HOTA {r['HOTA']:.3f}")
+            echo(
+                f"  {outcome.name}: MOTA {r['MOTA']:.3f}, IDF1 {r['IDF1']:.3f}, "
+                f"HOTA {r['HOTA']:.3f}"
+            )
 
-    done = evaluate_runs(datasets(), runs, config, summary=False, report=False, on_run=show)
+    runner = make_executor(executor, 1, address)  # runs one at a time locally, as before
+    done = evaluate_runs(
+        datasets(), runs, config, executor=runner, summary=False, report=False, on_run=show
+    )
     pairs = list(zip(suite.scenarios, done.outcomes, strict=True))
     rows = [{"scenario": sc.name, **outcome.row} for sc, outcome in pairs]
     failed = [f"{sc.name}: {outcome.error}" for sc, outcome in pairs if outcome.status != "ok"]

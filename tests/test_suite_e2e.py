@@ -19,7 +19,7 @@ def test_suite_generates_once_runs_and_ranks(tmp_path: Path) -> None:
     lines: list[str] = []
     first = run_suite(suite, tmp_path, tracker="occupancy-kalman", echo=lines.append)
     assert first.generate_s > 0 and not first.failed
-    assert lines[0] == "[1/1] smoke" and lines[1].startswith("  MOTA ")
+    assert lines[0] == "[1/1] smoke" and lines[1].startswith("  smoke: MOTA ")
     run = tmp_path / "runs" / "occupancy-kalman" / "smoke"
     results = json.loads((run / "results.json").read_text())
     assert (results["protocol"], results["suite"]) == ("initial", "tiny")

@@ -595,7 +595,8 @@ def _generate(
     device = opts.device or s.render.device
     if device == "gpu" and s.render.engine == "cycles":  # before any file: no GPU, no dataset
         opts_cmd.probe_gpu()
-    executor = make_executor(opts.executor, opts.workers, opts.address)
+    gpus = 1 if device == "gpu" and s.render.engine == "cycles" else 0
+    executor = make_executor(opts.executor, opts.workers, opts.address, gpus_per_task=gpus)
     identity = work / "scenario.sha256"
     if work.exists() and not (
         opts.resume and identity.is_file() and identity.read_text().strip() == s.content_hash()
