@@ -1,5 +1,6 @@
 """Robustness curves (reports/curves.py): a sweep's runs found from their datasets, each
-point the mean over seeds with its bootstrap interval, categories, one value, escaping.
+point the mean over seeds with its bootstrap interval, categories, a second swept field (a
+line per tracker and value), one value, escaping.
 
 The runs are the tiny dataset (tests/tiny_dataset.py) under a sweep variant's name and
 swept values, run by the oracle and given chosen metric values; no Blender.
@@ -9,6 +10,7 @@ from __future__ import annotations
 
 import json
 import re
+from collections.abc import Sequence
 from contextlib import ExitStack
 from pathlib import Path
 
@@ -63,21 +65,31 @@ def set_metrics(run: Path, tracker: str, values: dict[str, float]) -> None:
     (run / "run.json").write_text(json.dumps(info), encoding="utf-8")
 
 
-def make_sweep(root: Path, base: str, xs: list[object], label: str, field: str) -> Path:
+def make_sweep(
+    root: Path, base: str, xs: list[object], label: str, field: str, floors: Sequence = (None,)
+) -> Path:
     """Datasets ``<base>-<label><x>-seed<s>`` with ``field`` = x (every light's power_w when
-    ``field`` is lights), 2 trackers each; returns the results folder."""
+    ``field`` is lights), 2 trackers each; returns the results folder. ``floors`` (with
+    lights) sweeps ``floor.type`` too: ``<base>-power_w<x>-type<floor>-seed<s>``, the k-th
+    floor's metrics 0.2 below :func:`value_of`."""
     results = root / "results"
     for i, x in enumerate(xs):
-        for s in SEEDS:
-            if field == "lights":
-                body = f"lights:\n- {{name: a, power_w: {x}}}\n- {{name: b, power_w: {x}}}\n"
-            else:
-                body = f"floor: {{type: {json.dumps(x)}}}\n"
-            tag = re.sub(r"[^A-Za-z0-9.]+", "_", str(x)).strip("_")  # as the loader labels
-            ds = make_variant(root / "datasets", f"{base}-{label}{tag}-seed{s}", s, body)
-            for t, tracker in enumerate(TRACKERS):
-                run = make_run(ds, results / f"{tracker}-{ds.name}")
-                set_metrics(run, tracker, {m: value_of(m, t, i, s) for m in PATHS})
+        for k, floor in enumerate(floors):
+            for s in SEEDS:
+                if field == "lights":
+                    body = f"lights:\n- {{name: a, power_w: {x}}}\n- {{name: b, power_w: {x}}}\n"
+                else:
+                    body = f"floor: {{type: {json.dumps(x)}}}\n"
+                tag = re.sub(r"[^A-Za-z0-9.]+", "_", str(x)).strip("_")  # as the loader labels
+                name = f"{base}-{label}{tag}"
+                if floor is not None:
+                    body += f"floor: {{type: {floor}}}\n"
+                    name += f"-type{floor}"
+                ds = make_variant(root / "datasets", f"{name}-seed{s}", s, body)
+                for t, tracker in enumerate(TRACKERS):
+                    run = make_run(ds, results / f"{tracker}-{ds.name}")
+                    values = {m: value_of(m, t, i, s) - 0.2 * k for m in PATHS}
+                    set_metrics(run, tracker, values)
     return results
 
 
@@ -166,6 +178,53 @@ def test_a_non_numeric_swept_value_is_drawn_as_categories(tmp_path: Path) -> Non
     assert "numbered as in the table" in html
     for i, name in enumerate(["checker", "plain", "wood"], 1):
         assert f'<td class="num">{i}</td><td>{name}</td>' in html
+
+
+def test_a_second_swept_field_gives_a_line_per_tracker_and_value(tmp_path: Path) -> None:
+    floors = ("checker", "wood")
+    results = make_sweep(tmp_path, "grid", list(POWERS), "power_w", "lights", floors)
+    lines = [(t, k) for t in range(len(TRACKERS)) for k in range(len(floors))]  # A..D
+
+    def means(m: str, t: int, k: int) -> list[float]:
+        return [np.mean([value_of(m, t, i, s) - 0.2 * k for s in SEEDS]) for i in range(3)]
+
+    with ExitStack() as within:
+        (sweep,) = sweeps_of(results, within)
+        assert sweep.variables == ["lights[*].power_w", "floor.type"]  # the name's order
+        assert x_values(sweep) == [float(p) for p in POWERS]
+        curves = sweep_curves(sweep)
+        assert [(c.letter, c.tracker, c.others) for c in curves] == [
+            (letter, TRACKERS[t], (floors[k],))
+            for letter, (t, k) in zip("ABCD", lines, strict=True)
+        ]
+        for c, (t, k) in zip(curves, lines, strict=True):
+            for m in PATHS:
+                assert [p.x for p in c.points[m]] == list(POWERS)
+                assert [p.interval.n for p in c.points[m]] == [3, 3, 3]
+                got = [p.interval.mean for p in c.points[m]]
+                np.testing.assert_allclose(got, means(m, t, k), atol=1e-12)
+                for p in c.points[m]:  # the seeds of this line's runs alone
+                    assert sorted(e.run.tracker for e in p.runs) == [TRACKERS[t]] * 3
+                    assert {e.scenario.split("-")[2] for e in p.runs} == {f"type{floors[k]}"}
+        fig = Figure()
+        draw_curves(fig, sweep, curves)
+        assert [ax.get_title() for ax in fig.axes] == list(PATHS)
+        for ax in fig.axes:
+            m = ax.get_title()
+            assert [line.get_label() for line in ax.lines] == list("ABCD")
+            bands = ax.collections  # a band per line
+            for line, band, c, (t, k) in zip(ax.lines, bands, curves, lines, strict=True):
+                assert list(line.get_xdata()) == list(POWERS)
+                np.testing.assert_allclose(line.get_ydata(), means(m, t, k), atol=1e-12)
+                ys = band.get_paths()[0].vertices[:, 1]
+                assert min(ys) == pytest.approx(min(p.interval.low for p in c.points[m]))
+                assert max(ys) == pytest.approx(max(p.interval.high for p in c.points[m]))
+    curves_pages(results, tmp_path / "site")
+    html = (tmp_path / "site" / "curves" / "grid" / "index.html").read_text(encoding="utf-8")
+    assert "<th><code>floor.type</code></th>" in html
+    for letter, (t, k) in zip("ABCD", lines, strict=True):
+        assert f'<th scope="row">{letter}</th><td>{TRACKERS[t]}</td><td>{floors[k]}</td>' in html
+    assert len(re.findall(r'<tr><th scope="row">[A-D]</th><td>\d', html)) == 12  # 4 lines x 3
 
 
 def test_a_sweep_of_one_value_gives_a_note_instead_of_a_curve(tmp_path: Path) -> None:
