@@ -117,7 +117,8 @@ def test_round_trip_frames_and_cameras(dataset_root: Path) -> None:
 
 def test_manifest_contents(dataset_root: Path) -> None:
     manifest = json.loads((dataset_root / "manifest.json").read_text())
-    assert manifest["format_version"] == FORMAT_VERSION == "1.2"
+    assert FORMAT_VERSION == "1.3"  # what this reader reads; a CPU dataset is written as 1.2
+    assert manifest["format_version"] == "1.2"
     assert manifest["initial_plate"] == "on" and manifest["sealed"] is False
     assert manifest["cameras"] == list(CAMERA_NAMES)
     assert manifest["fps"] == FPS and manifest["n_frames"] == N_FRAMES and manifest["seed"] == 7
@@ -581,13 +582,31 @@ def test_open_refuses_other_major_version(dataset_root: Path) -> None:
     assert any("format_version 2.0 is not supported" in p.message for p in report.problems)
 
 
+PROVENANCE = {
+    "engine": "cycles",
+    "deterministic": False,
+    "renders": [{"kernel": "avx2", "bvh": "embree", "cpu_avx2": True}],
+    "cpus": 2,
+    "machine": "x86_64",
+    "system": "Linux",
+    "cpu": "a CPU",
+    "python": "3.13.0",
+    "numpy": "2.0.0",
+}
+
+
 def test_open_accepts_newer_minor_version(dataset_root: Path) -> None:
     path = dataset_root / "manifest.json"
     manifest = json.loads(path.read_text())
     manifest["format_version"] = "1.4"
     manifest["future_field"] = "ignored"
+    manifest["shards"] = [{**manifest["shards"][0], "future": 1}] if manifest["shards"] else []
+    manifest["provenance"] = {**PROVENANCE, "future": {"a": 1}}
+    manifest["provenance"]["renders"] = [{**PROVENANCE["renders"][0], "watts": 300}]
     path.write_text(json.dumps(manifest))
-    assert Dataset.open(dataset_root).manifest.format_version == "1.4"
+    read = Dataset.open(dataset_root).manifest  # unknown fields of a newer minor, at any depth
+    assert read.format_version == "1.4" and read.provenance is not None
+    assert read.provenance.renders[0].kernel == "avx2"
     manifest["format_version"] = "1.0"
     path.write_text(json.dumps(manifest))
     with pytest.raises(UserInputError, match="future_field"):

@@ -97,6 +97,7 @@ def test_provenance_names_the_gpu_backend_and_a_cpu_manifest_keeps_its_bytes(
     assert raw["provenance"]["renders"][0]["gpus"] == ["NVIDIA H100"]
     manifest = Dataset.open(tmp_path / "gpu").manifest
     assert manifest.provenance is not None and manifest.provenance.renders == p.renders
+    assert manifest.format_version == "1.3"  # the fields 1.3 added (a CPU dataset: 1.2)
 
 
 def test_a_gpu_render_is_another_render_identity() -> None:
@@ -162,3 +163,25 @@ def test_the_worker_itself_refuses_a_gpu_job_without_one(tmp_path: Path, hidden_
     assert "render.device gpu" in proc.stderr and "found no GPU" in proc.stderr
     assert all(b in proc.stderr for b in BACKENDS)
     assert not list((tmp_path / "raw").rglob("*.exr"))
+
+
+class _Asked(Exception):
+    """What the pipeline asked `make_executor` for (the test stops there)."""
+
+
+@pytest.mark.parametrize(("device", "gpus"), [("gpu", 1), ("cpu", 0)])
+def test_each_render_task_asks_for_a_gpu_when_rendering_on_one(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, device: str, gpus: int
+) -> None:
+    import mhbench.generate.pipeline as pipeline
+    from mhbench.generate.workers import WorkerCommand
+
+    def asked(name: str, workers: int, address: str | None, *, gpus_per_task: int) -> None:
+        raise _Asked(name, gpus_per_task)
+
+    monkeypatch.setattr(WorkerCommand, "probe_gpu", lambda self: {"backend": "CUDA"})
+    monkeypatch.setattr(pipeline, "make_executor", asked)
+    opts = GenerateOptions(executor="ray", device=device)
+    with pytest.raises(_Asked) as info:
+        pipeline.generate(load_scenario(builtin_path("smoke")), tmp_path / "out", opts)
+    assert info.value.args == ("ray", gpus)

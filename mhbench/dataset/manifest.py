@@ -11,7 +11,7 @@ import math
 import os
 import re
 from pathlib import Path, PurePosixPath
-from typing import Annotated, Any, Literal
+from typing import Annotated, Any, Literal, get_args
 
 from pydantic import (
     AfterValidator,
@@ -39,13 +39,14 @@ __all__ = [
     "ShardStatus",
     "check_file_entries",
     "check_format_version",
+    "format_version_of",
     "load_manifest",
     "manifest_bytes",
     "sha256_file",
 ]
 
 #: The dataset format this code writes and reads (``major.minor``).
-FORMAT_VERSION = "1.2"
+FORMAT_VERSION = "1.3"
 _VERSION_RE = re.compile(r"([0-9]+)\.([0-9]+)")
 _SHA256_RE = re.compile(r"[0-9a-f]{64}")
 
@@ -256,7 +257,7 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
         raise UserInputError(f"{p}: no format_version field; expected {FORMAT_VERSION!r}")
     _, minor = check_format_version(raw["format_version"], str(p))
     if minor > _parse_version(FORMAT_VERSION)[1]:
-        raw = {k: v for k, v in raw.items() if k in Manifest.model_fields}
+        raw = _known_fields(Manifest, raw)
     try:
         return Manifest.model_validate_json(json.dumps(raw), strict=True)
     except ValidationError as e:
@@ -265,6 +266,38 @@ def load_manifest(path: str | os.PathLike[str]) -> Manifest:
             for err in e.errors()
         ]
         raise UserInputError(f"{p}: invalid manifest:\n" + "\n".join(lines)) from None
+
+
+def _known_fields(model: type[BaseModel], raw: dict[str, Any]) -> dict[str, Any]:
+    """``raw`` without the fields ``model`` does not know, at every depth (objects of its
+    nested models, alone or in lists): how a newer minor's manifest is read."""
+    out = {}
+    for name, value in raw.items():
+        field = model.model_fields.get(name)
+        if field is None:
+            continue
+        nested = next(
+            (
+                t
+                for t in (field.annotation, *get_args(field.annotation))
+                if isinstance(t, type) and issubclass(t, BaseModel)
+            ),
+            None,
+        )
+        if nested is not None and isinstance(value, dict):
+            value = _known_fields(nested, value)
+        elif nested is not None and isinstance(value, list):
+            value = [_known_fields(nested, v) if isinstance(v, dict) else v for v in value]
+        out[name] = value
+    return out
+
+
+def format_version_of(provenance: Provenance | None) -> str:
+    """The oldest format whose fields a manifest with ``provenance`` uses: ``"1.3"`` where
+    a worker rendered on a GPU (`RenderProvenance` ``device``, ``gpus``), else ``"1.2"``,
+    so that a CPU dataset's manifest keeps its bytes."""
+    on_gpu = provenance is not None and any(r.device != "CPU" for r in provenance.renders)
+    return FORMAT_VERSION if on_gpu else "1.2"
 
 
 def manifest_bytes(manifest: Manifest) -> bytes:

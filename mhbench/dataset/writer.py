@@ -25,10 +25,10 @@ from mhbench.dataset.layout import (
     list_files,
 )
 from mhbench.dataset.manifest import (
-    FORMAT_VERSION,
     Manifest,
     Provenance,
     ShardStatus,
+    format_version_of,
     manifest_bytes,
     sha256_file,
 )
@@ -220,7 +220,7 @@ class DatasetWriter:
             scenario_hash = hashlib.sha256((self.staging / SCENARIO).read_bytes()).hexdigest()
         try:
             manifest = Manifest(
-                format_version=FORMAT_VERSION,
+                format_version=format_version_of(provenance),
                 mhbench_version=mhbench_version or __version__,
                 blender_version=blender_version,
                 seed=seed,
