@@ -21,6 +21,7 @@ the page (autoescaped) says what each is.
 
 from __future__ import annotations
 
+import hashlib
 import math
 import re
 from collections.abc import Sequence
@@ -79,8 +80,12 @@ class Sweep:
 
     @property
     def page(self) -> str:
-        """The folder of its page under ``curves/`` (``[a-z0-9-]`` only)."""
-        return slug(self.base)
+        """The folder of its page under ``curves/`` (``[a-z0-9-]`` only): the base name, with
+        a digest of it where the slug changed it, so two bases never share a folder."""
+        folder = slug(self.base)
+        if folder == self.base:
+            return folder
+        return f"{folder}-{hashlib.sha256(self.base.encode()).hexdigest()[:8]}"
 
     @property
     def href(self) -> str:

@@ -264,3 +264,14 @@ def test_strings_on_the_curves_page_are_escaped(tmp_path: Path) -> None:
     assert "alpha&lt;img src=x onerror=alert(1)&gt;" in html
     svg = (page.parent / "curves.svg").read_text(encoding="utf-8")
     assert "alpha" not in svg and "script" not in svg
+
+
+def test_two_sweeps_never_share_a_page_folder() -> None:
+    from mhbench.reports.curves import Sweep
+
+    def page(base: str) -> str:
+        return Sweep(base, [], [], [], []).page
+
+    assert page("crowd-sweep") == "crowd-sweep"  # a name that is its own slug stays
+    folded = {page(b) for b in ("crowd-sweep", "Crowd_Sweep", "crowd_sweep", "CROWD.sweep")}
+    assert len(folded) == 4 and all(re.fullmatch(r"[a-z0-9-]+", p) for p in folded)
