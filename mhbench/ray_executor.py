@@ -35,15 +35,27 @@ def _ignore(*event: object) -> None:
     """Ray tasks cannot stream progress to the driver (see `mhbench.executor`)."""
 
 
+def _kept_logs(log: Path) -> list[Path]:
+    """The kept copies of ``log``, oldest first (``.log.1``, ``.log.2``, ...)."""
+    kept: list[Path] = []
+    while (copy := log.with_name(f"{log.name}.{len(kept) + 1}")).exists():
+        kept.append(copy)
+    return kept
+
+
 def _keep_failed_log(log: Path) -> None:
-    n = 1
-    while log.with_name(f"{log.name}.{n}").exists():
-        n += 1
-    shutil.copyfile(log, log.with_name(f"{log.name}.{n}"))
+    shutil.copyfile(log, log.with_name(f"{log.name}.{len(_kept_logs(log)) + 1}"))
 
 
 def _attempt[T, R](fn: Callable[[T, Report], R], task: T) -> R:
-    """One try of ``fn(task)`` inside a Ray worker; keeps a failed Blender worker's log."""
+    """One try of ``fn(task)`` inside a Ray worker. Keeps a failed Blender worker's log,
+    and, before a render task writes its own, the log a try left when it died with its Ray
+    worker or node (or with its driver: a log this task's tries have not kept yet)."""
+    log = getattr(task, "log", None)  # a render task's (ShardTask.log)
+    if isinstance(log, Path) and log.is_file():
+        kept = _kept_logs(log)
+        if not kept or kept[-1].read_bytes() != log.read_bytes():
+            _keep_failed_log(log)
     try:
         return fn(task, _ignore)
     except WorkerFailed as exc:

@@ -1,22 +1,35 @@
 """The executor interface (`mhbench.executor`): the local one, picking one by name, and
-generation through Ray (`mhbench.ray_executor`) on a local cluster, where Ray is installed."""
+generation through Ray (`mhbench.ray_executor`) where Ray is installed, on a cluster of
+this machine (`ray_cluster`: a head and a second node, one CPU each, for the module).
+
+Every Ray run of the two-shard scenario equals a local run byte for byte: plain; with the
+long shard's Blender worker and then the Ray worker of its retry SIGKILLed; with the
+driver SIGKILLed and the same command run again with ``--resume``; with the second node's
+raylet SIGKILLed. A crashing Blender is retried, then reported with every try's log."""
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
+import signal
+import subprocess
 import sys
 import threading
-from collections.abc import Iterator
+import time
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any
 
 import pytest
+from ray_cluster import RayCluster, command_line, processes_naming, ray_cluster
 
 from mhbench.dataset import verify_dataset
 from mhbench.errors import MhbenchError, UserInputError
 from mhbench.executor import LocalExecutor, make_executor
 from mhbench.generate import GenerateOptions, generate
-from mhbench.scenario import builtin_path, load_scenario
+from mhbench.generate.workers import PROGRESS_PREFIX
+from mhbench.scenario import load_scenario
 
 
 def _square(n: int, report) -> int:
@@ -55,21 +68,49 @@ def test_executors_are_picked_by_name_with_one_clear_message() -> None:
         make_executor("local", address="10.0.0.1:6379")
 
 
+TINY = """extends: smoke
+name: {name}
+duration_s: {seconds}
+cameras:
+  - name: cam0
+    resolution: [40, 30]
+    intrinsics: {{type: pinhole, fx: 26.3, fy: 26.2, cx: 20.1, cy: 14.8}}
+    extrinsics: {{type: look_at, position: [-2.8, -2.8, 2.6], look_at: [0.0, 0.0, 0.9]}}
+  - name: cam1
+    resolution: [40, 30]
+    intrinsics: {{type: pinhole, fx: 25.7, fy: 26.9, cx: 19.4, cy: 15.3}}
+    extrinsics: {{type: look_at, position: [2.8, -2.8, 2.6], look_at: [0.0, 0.0, 0.9]}}
+render: {{engine: workbench}}
+"""
+"""Smoke's scene seen by two 40x30 cameras, rendered by Workbench, at 15 fps."""
+
+
 @pytest.fixture(scope="module")
-def ray_cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Any]:
-    """A two-CPU Ray cluster of this machine, on the loopback address, for this module."""
-    ray = pytest.importorskip(
-        "ray", reason="the Ray executor needs Ray: pip install 'mhbench[ray]' (or ray==2.60.0)"
-    )
-    ray.init(
-        address="local",
-        num_cpus=2,
-        include_dashboard=False,
-        log_to_driver=False,
-        _temp_dir=str(tmp_path_factory.mktemp("ray")),
-    )
-    yield ray
-    ray.shutdown()
+def scenarios(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    """``two``: 33 frames, two shards, the first (30 frames and the empty-scene plates)
+    taking several times as long as the second (3 frames); ``one``: 6 frames, one shard."""
+    folder = tmp_path_factory.mktemp("scenarios")
+    paths = {}
+    for name, seconds in (("two", 2.2), ("one", 0.4)):
+        paths[name] = folder / f"{name}.yaml"
+        paths[name].write_text(TINY.format(name=name, seconds=seconds), encoding="utf-8")
+    return paths
+
+
+@pytest.fixture(scope="module")
+def reference(scenarios: dict[str, Path], tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """``two`` rendered by two local worker processes: what every Ray run must equal."""
+    out = tmp_path_factory.mktemp("local")
+    result = generate(load_scenario(scenarios["two"]), out, GenerateOptions(workers=2))
+    assert result.complete and result.shards_total == 2
+    return result.path
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[RayCluster]:
+    """A head and a second node, one CPU each, for this module (joined by this process)."""
+    with ray_cluster(tmp_path_factory.mktemp("ray")) as running:
+        yield running
 
 
 def _manifest_files(dataset: Path) -> dict[str, str]:
@@ -80,19 +121,25 @@ def _bytes(root: Path) -> dict[str, bytes]:
     return {p.relative_to(root).as_posix(): p.read_bytes() for p in root.rglob("*") if p.is_file()}
 
 
-def test_generate_through_ray_equals_the_local_run(ray_cluster: Any, tmp_path: Path) -> None:
-    loaded = load_scenario(builtin_path("smoke"))
-    local = generate(loaded, tmp_path / "local", GenerateOptions(workers=2))
-    through = generate(loaded, tmp_path / "ray", GenerateOptions(executor="ray"))
-    assert through.complete and through.shards_total == local.shards_total
-    assert _manifest_files(through.path) == _manifest_files(local.path)
-    assert _bytes(through.path) == _bytes(local.path)
-    assert not (tmp_path / "ray" / ".smoke.generating").exists()
+def _assert_same_dataset(dataset: Path, reference: Path) -> None:
+    assert _manifest_files(dataset) == _manifest_files(reference)
+    assert _bytes(dataset) == _bytes(reference)
 
 
-def _flaky_blender(folder: Path, crashes: int) -> Path:
+def test_generate_through_ray_equals_the_local_run(
+    cluster: RayCluster, scenarios: dict[str, Path], reference: Path, tmp_path: Path
+) -> None:
+    opts = GenerateOptions(executor="ray", address=cluster.address)
+    through = generate(load_scenario(scenarios["two"]), tmp_path, opts)  # 2 shards, 2 nodes
+    assert through.complete and through.shards_total == 2
+    _assert_same_dataset(through.path, reference)
+    assert not (tmp_path / ".two.generating").exists()
+
+
+def _stand_in_blender(folder: Path, crashes: int = 0, held: str | None = None) -> Path:
     """A stand-in Blender executable that crashes its first ``crashes`` runs (counted in
-    ``folder/runs``), then runs the real worker script as ``blender --python`` would."""
+    ``folder/runs``), holds the worker of shard ``held`` until the file ``folder/gate``
+    exists, then runs the real worker script as ``blender --python`` would."""
     blender = folder / "blender"
     blender.write_text(
         "#!/bin/sh\n"
@@ -101,6 +148,9 @@ def _flaky_blender(folder: Path, crashes: int) -> Path:
         '  echo "simulated crash" >&2; exit 3\n'
         "fi\n"
         "for last; do :; done\n"
+        f'case "$last" in */{held}.json)\n'
+        f'  while [ ! -e "{folder}/gate" ]; do sleep 0.02; done;;\n'
+        "esac\n"
         'while [ "$1" != "--python" ]; do shift; done\n'
         f'exec {sys.executable} "$2" -- "$last"\n',
         encoding="utf-8",
@@ -110,25 +160,185 @@ def _flaky_blender(folder: Path, crashes: int) -> Path:
 
 
 def test_a_crashing_render_is_retried_then_reported_with_every_log(
-    ray_cluster: Any, tmp_path: Path
+    cluster: RayCluster, scenarios: dict[str, Path], tmp_path: Path
 ) -> None:
-    loaded = load_scenario(builtin_path("smoke"))
+    loaded = load_scenario(scenarios["one"])
     twice = tmp_path / "twice"
     twice.mkdir()
-    opts = GenerateOptions(executor="ray", blender=_flaky_blender(twice, crashes=2))
+    opts = GenerateOptions(executor="ray", blender=_stand_in_blender(twice, crashes=2))
     result = generate(loaded, twice / "out", opts)  # max_retries 2: the third try renders
     assert result.complete and verify_dataset(result.path).ok
     assert len((twice / "runs").read_text().splitlines()) == 3
 
     always = tmp_path / "always"
     always.mkdir()
-    opts = GenerateOptions(executor="ray", blender=_flaky_blender(always, crashes=99))
+    opts = GenerateOptions(executor="ray", blender=_stand_in_blender(always, crashes=99))
     with pytest.raises(MhbenchError) as info:
         generate(loaded, always / "out", opts)
-    logs = always / "out" / ".smoke.generating" / "logs"
+    logs = always / "out" / ".one.generating" / "logs"
     assert "frames-000000: exit status 3" in str(info.value)
     assert f"Blender log {logs / 'frames-000000.log'}" in str(info.value)
     assert len((always / "runs").read_text().splitlines()) == 3
     kept = sorted(p.name for p in logs.iterdir())
     assert kept == [f"frames-000000.log{n}" for n in ("", ".1", ".2", ".3")]
     assert all("simulated crash" in (logs / name).read_text() for name in kept)
+
+
+WAIT_S = 120.0
+"""How long a test waits for a render to reach the point where it interrupts it."""
+
+
+def _wait_for[T](what: str, found: Callable[[], T | None]) -> T:
+    """The first value of ``found()`` that is not None or False, polled every 20 ms."""
+    deadline = time.monotonic() + WAIT_S
+    while not (value := found()):
+        if time.monotonic() > deadline:
+            raise AssertionError(f"gave up waiting ({WAIT_S:.0f} s) for {what}")
+        time.sleep(0.02)
+    return value
+
+
+def _rendering(log: Path) -> bool:
+    """Whether the worker writing ``log`` has reported an image (it is mid-render)."""
+    with contextlib.suppress(OSError):
+        return PROGRESS_PREFIX in log.read_text(encoding="utf-8", errors="replace")
+    return False
+
+
+def _blender_of(job: Path, other_than: list[int]) -> int | None:
+    """The live Blender worker rendering ``job`` (the job file is its last argument)."""
+    pids = [p for p in processes_naming(str(job)) if p not in other_than]
+    return pids[0] if len(pids) == 1 else None
+
+
+def _in_background[R](fn: Callable[[], R]) -> Callable[[], R]:
+    """Start ``fn`` in a thread; the returned callable joins it and returns or raises."""
+    box: dict[str, Any] = {}
+
+    def run() -> None:
+        try:
+            box["value"] = fn()
+        except BaseException as exc:
+            box["error"] = exc
+
+    thread = threading.Thread(target=run, daemon=True)
+    thread.start()
+
+    def join() -> R:
+        thread.join(timeout=600)
+        assert not thread.is_alive(), "the run did not finish"
+        if "error" in box:
+            raise box["error"]
+        return box["value"]
+
+    return join
+
+
+def test_killed_workers_are_retried_and_give_the_same_bytes(
+    cluster: RayCluster, scenarios: dict[str, Path], reference: Path, tmp_path: Path
+) -> None:
+    """The long shard's first Blender worker is killed mid-render (a crash, to Ray), then
+    the Ray worker running its second try (a dead worker); the third try renders it, while
+    the short shard renders on the other node. Each killed try's log is kept."""
+    opts = GenerateOptions(executor="ray", address=cluster.address)
+    finish = _in_background(lambda: generate(load_scenario(scenarios["two"]), tmp_path, opts))
+    work = tmp_path / ".two.generating"
+    job, log = work / "jobs" / "frames-000000.json", work / "logs" / "frames-000000.log"
+    kept = [log.with_name(f"{log.name}.{n}") for n in (1, 2)]
+
+    def next_try(previous: list[int]) -> int | None:
+        """The Blender worker of the try after ``previous``, once it writes its own log."""
+        if not kept[len(previous) - 1].is_file():
+            return None
+        if log.stat().st_mtime_ns <= kept[len(previous) - 1].stat().st_mtime_ns:
+            return None
+        return _rendering(log) and _blender_of(job, other_than=previous)
+
+    tries = [_wait_for("the first try", lambda: _rendering(log) and _blender_of(job, []))]
+    seen = [log.read_text(encoding="utf-8")]
+    os.kill(tries[0], signal.SIGKILL)  # the try fails: WorkerFailed, exit status -9
+    tries.append(_wait_for("the second try", lambda: next_try(tries)))
+    seen.append(log.read_text(encoding="utf-8"))
+    ray_worker = _parent(tries[1])
+    assert command_line(ray_worker).startswith("ray::"), command_line(ray_worker)
+    os.kill(ray_worker, signal.SIGKILL)  # the raylet kills its process group: Blender too
+    tries.append(_wait_for("the third try", lambda: next_try(tries)))
+    logs = [copy.read_text(encoding="utf-8") for copy in kept]  # before the run removes them
+
+    result = finish()
+    assert result.complete and result.shards_total == 2
+    _assert_same_dataset(result.path, reference)
+    for before, after in zip(seen, logs, strict=True):  # a kept log: what its try wrote
+        assert after.startswith(before) and 0 < after.count(PROGRESS_PREFIX) < 30 * 2 + 2
+    assert not processes_naming(str(work)), "a Blender worker of the run is left"
+
+
+def _parent(pid: int) -> int:
+    stat = Path(f"/proc/{pid}/stat").read_text()
+    return int(stat[stat.rindex(")") + 2 :].split()[1])
+
+
+def _done_shards(work: Path) -> list[str]:
+    with contextlib.suppress(OSError, ValueError):
+        return sorted(json.loads((work / "progress.json").read_text(encoding="utf-8"))["done"])
+    return []
+
+
+def test_resume_after_the_driver_is_killed_renders_only_what_was_left(
+    cluster: RayCluster, scenarios: dict[str, Path], reference: Path, tmp_path: Path
+) -> None:
+    """``mhbench generate --executor ray`` SIGKILLed once the short shard is done, the long
+    one's worker held back from rendering meanwhile: Ray ends the job's tasks with their
+    driver, the held worker too, and ``--resume`` renders only the long shard."""
+    blender = _stand_in_blender(tmp_path, held="frames-000000")
+    cmd = [sys.executable, "-m", "mhbench.cli", "generate", str(scenarios["two"])]
+    cmd += ["-o", str(tmp_path / "out"), "--executor", "ray", "--address", cluster.address]
+    cmd += ["--blender", str(blender)]
+    work = tmp_path / "out" / ".two.generating"
+    held = str(work / "jobs" / "frames-000000.json")
+    with (tmp_path / "driver.out").open("wb") as out:
+        driver = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        _wait_for(
+            "the short shard done, the long one held",
+            lambda: (
+                (_done_shards(work) == ["frames-000030"] and processes_naming(held))
+                or driver.poll() is not None
+            ),
+        )
+        assert driver.poll() is None, (tmp_path / "driver.out").read_text()
+    finally:
+        os.killpg(driver.pid, signal.SIGKILL)
+        driver.wait()
+    _wait_for("the killed driver's tasks to end", lambda: not processes_naming(str(work)))
+    assert not (tmp_path / "out" / "two").exists()
+
+    (tmp_path / "gate").touch()
+    resumed = subprocess.run([*cmd, "--resume"], capture_output=True, text=True, check=True)
+    assert "kept 1 of 2 shards" in resumed.stdout, resumed.stdout
+    _assert_same_dataset(tmp_path / "out" / "two", reference)
+    assert not work.exists()
+
+
+def test_a_shard_of_a_dead_node_is_rendered_on_the_other(
+    cluster: RayCluster, scenarios: dict[str, Path], reference: Path, tmp_path: Path
+) -> None:
+    """The second node's raylet is SIGKILLed while that node renders a shard: Ray runs the
+    shard again on the head, which keeps the dead try's log. Last in this module: the
+    cluster has one node afterwards."""
+    opts = GenerateOptions(executor="ray", address=cluster.address)
+    finish = _in_background(lambda: generate(load_scenario(scenarios["two"]), tmp_path, opts))
+    work = tmp_path / ".two.generating"
+    dead = _wait_for(
+        "a Blender worker on the second node",
+        lambda: set(processes_naming(str(work / "jobs"))) & set(cluster.processes(1)),
+    )
+    (job,) = {Path(command_line(pid).split()[-1]) for pid in dead}
+    os.kill(cluster.raylet(1), signal.SIGKILL)  # the node's ray start then kills the rest
+    _wait_for("the try on the head", lambda: _blender_of(job, list(dead)))
+    assert (work / "logs" / f"{job.stem}.log.1").is_file()
+
+    result = finish()
+    assert result.complete and result.shards_total == 2
+    _assert_same_dataset(result.path, reference)
+    assert not processes_naming(str(work)), "a Blender worker of the run is left"
