@@ -64,6 +64,21 @@ def _attempt[T, R](fn: Callable[[T, Report], R], task: T) -> R:
         raise
 
 
+def _join(address: str | None) -> None:
+    """``ray.init`` of the cluster at ``address`` (None: start a local one), its failure to
+    join as one message."""
+    where = f"the Ray cluster at {address}" if address else "a local Ray instance"
+    try:
+        ray.init(address=address, include_dashboard=False, log_to_driver=False)
+    except ray.exceptions.AuthenticationError as exc:
+        raise UserInputError(
+            f"cannot join {where}: {exc}\nA cluster started with token authentication "
+            "takes drivers with RAY_AUTH_MODE=token and its token (docs/scaling.md, Set-up)."
+        ) from None
+    except (ConnectionError, TimeoutError) as exc:
+        raise UserInputError(f"cannot join {where}: {exc}") from None
+
+
 class RayExecutor(Executor):
     """Tasks on the Ray cluster at ``address`` (joined, or a local one started, when this
     process has not called ``ray.init`` itself); ``cpus_per_task`` CPUs and
@@ -87,7 +102,15 @@ class RayExecutor(Executor):
         self.address, self._cpus, self.max_retries = address, cpus_per_task, max_retries
         self.gpus_per_task = gpus_per_task
         if not ray.is_initialized():
-            ray.init(address=address, include_dashboard=False, log_to_driver=False)
+            _join(address)
+        has = ray.cluster_resources()  # a task no node can take would wait for ever
+        for what, want in (("CPU", cpus_per_task), ("GPU", gpus_per_task)):
+            if want > has.get(what, 0):
+                raise UserInputError(
+                    f"each task needs {want} {what}(s) but the Ray cluster "
+                    f"{address or '(local)'} has {has.get(what, 0):g} in all"
+                    + (": render on the CPU or add a node with a GPU" if what == "GPU" else "")
+                )
 
     @property
     def cpus_per_task(self) -> int | None:

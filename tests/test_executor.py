@@ -2,7 +2,9 @@
 generation through Ray (`mhbench.ray_executor`) where Ray is installed, on a cluster of
 this machine (`ray_cluster`: a head and a second node, one CPU each, for the module).
 
-Every Ray run of the two-shard scenario equals a local run byte for byte: plain; with the
+Evaluation through Ray writes the run folders a local evaluation writes (the tracker in
+the Ray worker, in a child process, or a command; through the CLI too); tasks no node
+could take are refused. Every Ray run of the two-shard scenario equals a local run byte for byte: plain; with the
 long shard's Blender worker and then the Ray worker of its retry SIGKILLed; with the
 driver SIGKILLed and the same command run again with ``--resume``; with the second node's
 raylet SIGKILLed. A crashing Blender is retried, then reported with every try's log."""
@@ -23,9 +25,12 @@ from typing import Any
 
 import pytest
 from ray_cluster import RayCluster, command_line, processes_naming, ray_cluster
+from test_evaluate_executor import CONFIGS, one_person_command, run_folders, with_copies
 
+from mhbench.cli import main
 from mhbench.dataset import verify_dataset
 from mhbench.errors import MhbenchError, UserInputError
+from mhbench.evaluate import RunConfig, evaluate_runs
 from mhbench.executor import LocalExecutor, make_executor
 from mhbench.generate import GenerateOptions, generate
 from mhbench.generate.workers import PROGRESS_PREFIX
@@ -318,6 +323,55 @@ def test_resume_after_the_driver_is_killed_renders_only_what_was_left(
     assert "kept 1 of 2 shards" in resumed.stdout, resumed.stdout
     _assert_same_dataset(tmp_path / "out" / "two", reference)
     assert not work.exists()
+
+
+# --- evaluation through Ray (before the dead node: it needs both) --------------------------
+
+
+@pytest.mark.parametrize("config", list(CONFIGS.values()), ids=list(CONFIGS))
+def test_runs_through_ray_write_what_local_runs_write(
+    cluster: RayCluster,
+    dataset: Path,
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    config: RunConfig,
+) -> None:
+    """Each run a Ray task on either node, its folder back through the object store; the
+    datasets named relative to the driver's folder, as a user types them."""
+    monkeypatch.chdir(tmp_path)
+    names = [p.relative_to(tmp_path) for p in with_copies(dataset, tmp_path)]
+    local = evaluate_runs(names, Path("local"), config, report=False)
+    runner = make_executor("ray", address=cluster.address)
+    through = evaluate_runs(names, Path("ray"), config, executor=runner, report=False)
+    assert [o.name for o in through.outcomes] == ["ds", "b", "missing"]
+    assert [o.dataset for o in through.outcomes] == names
+    assert [o.status for o in through.outcomes] == ["ok", "ok", "failed"]
+    assert through.combined == local.combined
+    assert run_folders(tmp_path / "ray") == run_folders(tmp_path / "local")
+    assert json.loads((tmp_path / "ray" / "b" / "run.json").read_text())["dataset"] == "b"
+
+
+def test_the_cli_evaluates_a_tracker_command_through_ray(
+    cluster: RayCluster, dataset: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    cmd = ["eval", str(dataset), "--tracker-cmd", one_person_command(tmp_path), "--no-report"]
+    assert main([*cmd, "-o", str(tmp_path / "local")]) == 0
+    assert (
+        main([*cmd, "--executor", "ray", "--address", cluster.address, "-o", str(tmp_path / "ray")])
+        == 0
+    )
+    assert run_folders(tmp_path / "ray") == run_folders(tmp_path / "local")
+    assert capsys.readouterr().out.count("ds [tracker-cmd, initial]: MOTA") == 2
+
+
+def test_ray_refuses_tasks_no_node_could_take(cluster: RayCluster) -> None:
+    from mhbench.ray_executor import RayExecutor
+
+    assert make_executor("ray").task_options()["num_gpus"] == 0
+    with pytest.raises(UserInputError, match=r"needs 1 GPU\(s\) but the Ray cluster .* has 0"):
+        make_executor("ray", gpus_per_task=1)  # a CPU-only cluster: it would wait for ever
+    with pytest.raises(UserInputError, match=r"needs 3 CPU\(s\)"):
+        RayExecutor(cpus_per_task=3)  # two nodes of one CPU
 
 
 def test_a_shard_of_a_dead_node_is_rendered_on_the_other(
