@@ -189,6 +189,26 @@ def test_generate_refuses_while_another_run_holds_the_lock(
     assert not (out / "tiny").exists()
 
 
+def test_a_worker_whose_images_are_elsewhere_fails_its_shard_by_name(tmp_path: Path) -> None:
+    """A node that does not share the work folder: its worker succeeds, its images are
+    not where the driver reads them (here: a worker that renders nothing and exits 0)."""
+    from mhbench.errors import MhbenchError
+    from mhbench.generate import GenerateOptions, generate
+    from mhbench.scenario import load_scenario
+
+    scenario = tmp_path / "tiny.yaml"
+    scenario.write_text(TINY, encoding="utf-8")
+    blender = tmp_path / "blender"
+    blender.write_text("#!/bin/sh\nexit 0\n", encoding="utf-8")
+    blender.chmod(0o755)
+    with pytest.raises(MhbenchError) as info:
+        generate(load_scenario(scenario), tmp_path / "out", GenerateOptions(blender=blender))
+    message = str(info.value)
+    assert "shard frames-000000: its worker finished but" in message
+    assert "(first cam0/000000) are not in" in message and "one shared file system" in message
+    assert not (tmp_path / "out" / "tiny").exists()
+
+
 # --- with Blender ------------------------------------------------------------------------------
 
 

@@ -305,6 +305,7 @@ class _Run:
             raise failed
         shard, raw = self.shards[task.shard], task.raw
         out = self.outputs[task.shard]
+        _check_images_there(task, shard, out.files)
         conv = self.converter(raw)
         for cam in shard.cameras:
             for f in range(shard.start, shard.stop):
@@ -313,11 +314,32 @@ class _Run:
                     exr = raw / cam / f"{f:06d}.exr"
                     if exr.exists():
                         self.on_image(task, str(f), cam)
+        for cam in shard.cameras:
             for name, _frame in shard.plates:
                 conv.plate(raw / "plates" / cam / f"{name}.exr", cam, name)
                 out.files.append(f"background/{cam}/{name}.png")
         _write_rows(self.work / "rows" / f"{shard.id}.json", out.rows, out.means)
         self.progress.mark_done(shard.id, self.writer.staging, out.files)
+
+
+def _check_images_there(task: ShardTask, shard: Shard, converted: list[str]) -> None:
+    """Raise where a shard's worker finished but images of it are neither converted nor in
+    its raw folder: on a cluster, a node that does not share the driver's work folder
+    wrote them elsewhere."""
+    done = set(converted)
+    missing = [
+        f"{cam}/{f:06d}"
+        for cam in shard.cameras
+        for f in range(shard.start, shard.stop)
+        if f"frames/{cam}/{f:06d}.png" not in done
+        and not (task.raw / cam / f"{f:06d}.exr").exists()
+    ]
+    if missing:
+        raise MhbenchError(
+            f"shard {shard.id}: its worker finished but {len(missing)} of its images "
+            f"(first {missing[0]}) are not in {task.raw}; every node must write into the "
+            "work folder the driver reads (one shared file system, mounted at the same path)"
+        )
 
 
 def _write_rows(path: Path, visibility: list[dict], means: list[dict]) -> None:
