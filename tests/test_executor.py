@@ -111,6 +111,34 @@ def reference(scenarios: dict[str, Path], tmp_path_factory: pytest.TempPathFacto
     return result.path
 
 
+class _RemoteLocal(LocalExecutor):
+    """Local worker threads that say they are remote: each shard's task then converts it
+    (`render_and_convert`), as on a cluster, and the driver only records it."""
+
+    remote = True
+
+
+def test_tasks_of_a_remote_executor_convert_their_shards_into_the_same_bytes(
+    scenarios: dict[str, Path], reference: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import mhbench.generate.pipeline as pipeline
+
+    converted: list[str] = []
+    convert = pipeline.render_and_convert
+
+    def counted(task: Any, report: Any) -> Any:
+        done = convert(task, report)
+        converted.append(task.shard.id)
+        return done
+
+    monkeypatch.setattr(pipeline, "render_and_convert", counted)
+    monkeypatch.setattr(pipeline, "make_executor", lambda *a, **kw: _RemoteLocal(2))
+    result = generate(load_scenario(scenarios["two"]), tmp_path, GenerateOptions(workers=2))
+    assert sorted(converted) == ["frames-000000", "frames-000030"]
+    assert result.host_timings["write_image_s"] > 0  # the tasks' conversion, summed by the driver
+    _assert_same_dataset(result.path, reference)
+
+
 @pytest.fixture(scope="module")
 def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[RayCluster]:
     """A head and a second node, one CPU each, for this module (joined by this process)."""

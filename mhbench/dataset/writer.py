@@ -40,10 +40,67 @@ from mhbench.errors import MhbenchError, UserInputError
 if TYPE_CHECKING:
     from mhbench.camera import Camera
 
-__all__ = ["DatasetWriter"]
+__all__ = ["DatasetWriter", "StagedFiles"]
 
 
-class DatasetWriter:
+class StagedFiles:
+    """Writes images and extras into a dataset's staging folder ``staging``, each file
+    atomically: what `DatasetWriter` does for them, and what a render task on another
+    machine uses to convert its shard into the same folder (a shared file system)."""
+
+    def __init__(self, staging: str | os.PathLike[str]) -> None:
+        self._staging = Path(staging)
+
+    @property
+    def staging(self) -> Path:
+        """The folder being filled."""
+        return self._staging
+
+    def path(self, relpath: str) -> Path:
+        """Where ``relpath`` (relative POSIX path) lives in the staging folder; parents are created.
+
+        For files that another process writes itself (a Blender worker
+        rendering frames): write them there, atomically, before :meth:`finalize`.
+        """
+        self._check_open()
+        p = PurePosixPath(relpath)
+        if p.is_absolute() or any(part in ("", ".", "..") for part in relpath.split("/")):
+            raise UserInputError(f"{relpath!r} is not a relative POSIX path inside the dataset")
+        out = self.staging.joinpath(*p.parts)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        return out
+
+    def frame_path(self, camera: str, frame: int) -> Path:
+        """Staging path of ``frames/<camera>/<frame:06d>.png``."""
+        return self.path(frame_relpath(camera, frame))
+
+    def write_frame(self, camera: str, frame: int, image: np.ndarray | bytes) -> None:
+        """Write frame ``frame`` (0-based) of ``camera``: an (H, W, 3) uint8 BGR array or PNG bytes."""
+        relpath = frame_relpath(camera, frame)
+        self._write_png(relpath, image)
+
+    def write_background(self, camera: str, state: str, image: np.ndarray | bytes) -> None:
+        """Write the empty-scene plate of ``camera`` under lighting state ``state`` (as write_frame)."""
+        self._write_png(background_relpath(camera, state), image)
+
+    def write_extra(self, relpath: str, data: bytes) -> None:
+        """Write an optional file under ``extras/`` (``relpath`` relative to ``extras/``)."""
+        atomic_write_bytes(self.path(f"{EXTRAS_DIR}/{relpath}"), bytes(data))
+
+    def _write_png(self, relpath: str, image: np.ndarray | bytes) -> None:
+        if isinstance(image, bytes | bytearray | memoryview):
+            data = bytes(image)
+            if not data.startswith(PNG_SIGNATURE):
+                raise UserInputError(f"{relpath}: the bytes given are not a PNG file")
+            atomic_write_bytes(self.path(relpath), data)
+        else:
+            atomic_write_bytes(self.path(relpath), lambda: encode_png(image, relpath))
+
+    def _check_open(self) -> None:
+        """Nothing to check here; a `DatasetWriter` refuses once finalized or aborted."""
+
+
+class DatasetWriter(StagedFiles):
     """Builds a dataset under a temporary sibling of ``root``; :meth:`finalize` publishes it.
 
     Every file is written atomically (temporary name, fsync, rename) inside
@@ -105,24 +162,6 @@ class DatasetWriter:
         """The folder being filled; renamed to ``root`` by :meth:`finalize`."""
         return self._dir.path
 
-    def path(self, relpath: str) -> Path:
-        """Where ``relpath`` (relative POSIX path) lives in the staging folder; parents are created.
-
-        For files that another process writes itself (a Blender worker
-        rendering frames): write them there, atomically, before :meth:`finalize`.
-        """
-        self._check_open()
-        p = PurePosixPath(relpath)
-        if p.is_absolute() or any(part in ("", ".", "..") for part in relpath.split("/")):
-            raise UserInputError(f"{relpath!r} is not a relative POSIX path inside the dataset")
-        out = self.staging.joinpath(*p.parts)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        return out
-
-    def frame_path(self, camera: str, frame: int) -> Path:
-        """Staging path of ``frames/<camera>/<frame:06d>.png``."""
-        return self.path(frame_relpath(camera, frame))
-
     def write_scenario_yaml(self, text: str) -> None:
         """Write ``scenario.yaml``: the resolved scenario text (must parse as a YAML mapping)."""
         try:
@@ -149,15 +188,6 @@ class DatasetWriter:
         except ValueError as e:
             raise UserInputError(f"{CALIBRATION}: {e}") from None
 
-    def write_frame(self, camera: str, frame: int, image: np.ndarray | bytes) -> None:
-        """Write frame ``frame`` (0-based) of ``camera``: an (H, W, 3) uint8 BGR array or PNG bytes."""
-        relpath = frame_relpath(camera, frame)
-        self._write_png(relpath, image)
-
-    def write_background(self, camera: str, state: str, image: np.ndarray | bytes) -> None:
-        """Write the empty-scene plate of ``camera`` under lighting state ``state`` (as write_frame)."""
-        self._write_png(background_relpath(camera, state), image)
-
     def write_table(self, name: str, df: pd.DataFrame) -> pd.DataFrame:
         """Validate ``df`` against table ``name`` and write it; returns the table as written.
 
@@ -175,10 +205,6 @@ class DatasetWriter:
         table = validate_table(schema, df, source=schema.relpath)
         atomic_write_bytes(self.path(schema.relpath), lambda: format_csv(schema, table))
         return table
-
-    def write_extra(self, relpath: str, data: bytes) -> None:
-        """Write an optional file under ``extras/`` (``relpath`` relative to ``extras/``)."""
-        atomic_write_bytes(self.path(f"{EXTRAS_DIR}/{relpath}"), bytes(data))
 
     def finalize(
         self,
@@ -248,15 +274,6 @@ class DatasetWriter:
     def abort(self) -> None:
         """Remove the staging folder; ``root`` is untouched."""
         self._dir.abort()
-
-    def _write_png(self, relpath: str, image: np.ndarray | bytes) -> None:
-        if isinstance(image, bytes | bytearray | memoryview):
-            data = bytes(image)
-            if not data.startswith(PNG_SIGNATURE):
-                raise UserInputError(f"{relpath}: the bytes given are not a PNG file")
-            atomic_write_bytes(self.path(relpath), data)
-        else:
-            atomic_write_bytes(self.path(relpath), lambda: encode_png(image, relpath))
 
     def _check_open(self) -> None:
         if self._dir.done:

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from mhbench.camera import Camera
-from mhbench.dataset import DatasetWriter
+from mhbench.dataset.writer import StagedFiles
 from mhbench.generate.ground_truth import FrameState, visibility_row
 from mhbench.generate.job import PassIndex
 from mhbench.generate.passes import Warp, linear_to_srgb8, read_exr
@@ -61,7 +61,7 @@ class Converter:
     scenario: Scenario
     cameras: dict[str, Camera]
     warps: dict[str, Warp]
-    writer: DatasetWriter
+    writer: StagedFiles
     parts: dict[int, list[np.ndarray]]
     camera_order: list[str] = field(default_factory=list)
     timings: dict[str, float] = field(

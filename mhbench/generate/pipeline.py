@@ -48,6 +48,7 @@ from mhbench.dataset.atomic import (
     recover_set_aside,
     remove_temporaries,
 )
+from mhbench.dataset.writer import StagedFiles
 from mhbench.errors import MhbenchError, UserInputError
 from mhbench.executor import Finished, make_executor
 from mhbench.generate.cameras import RenderCamera, render_camera
@@ -231,6 +232,8 @@ class _Run:
     lock: threading.Lock = field(default_factory=threading.Lock)
     outputs: dict[str, _Outputs] = field(default_factory=dict)
     shards: dict[str, Shard] = field(default_factory=dict)
+    task_timings: dict[str, float] = field(default_factory=dict)
+    """Conversion seconds of the shards converted where they rendered (remote tasks)."""
 
     def converter(self, raw: Path) -> Converter:
         """The converter, made from the first worker's read-back cameras and part geometry."""
@@ -263,35 +266,37 @@ class _Run:
             work / "logs" / f"{shard.id}.log",
         )
 
+    def converting_task(self, shard: Shard) -> ConvertingTask:
+        """The task of ``shard`` for a remote executor: its render, then its conversion on
+        the node that rendered it (`render_and_convert`)."""
+        return ConvertingTask(
+            self.task(shard), shard, self.scenario, self.rcs, self.writer.staging.absolute()
+        )
+
     def on_image(self, task: ShardTask, frame: str, camera: str) -> None:
-        """Convert one image a worker reported (on the driver, while the shard renders
-        where the executor streams its reports, else when it has finished)."""
+        """Convert one image a worker reported (on the driver, while the shard renders:
+        where the executor streams its reports)."""
         if frame in ("plate", "calib") or camera == "skipped":
             return
-        f = int(frame)
-        exr = task.raw / camera / f"{f:06d}.exr"
-        conv = self.converter(task.raw)
-        vis, mean, written = conv.frame(exr, task.raw / "state" / f"{f:06d}.json", camera, f)
-        out = self.outputs[task.shard]
-        out.rows.extend(vis)
-        out.means.append(mean)
-        out.files.extend(written)
-        exr.unlink()
-        exr.with_name(f"{exr.stem}.ids.exr").unlink(missing_ok=True)
+        _convert_image(self.converter(task.raw), task, self.outputs[task.shard], int(frame), camera)
         self.advance(1)
 
-    def settle(self, done: Finished[ShardTask, None]) -> None:
+    def settle(self, done: Finished[Any, Any]) -> None:
         """Convert and record a shard whose render finished, or clean up after one that failed.
 
         When it fails, its raw files are removed, so that a resume renders it all again:
         on a full disk Blender reports a failed image write, goes on, and the worker
         renames the truncated image into place (a resume would skip it for good).
         """
-        task = done.task
+        converted = isinstance(done.task, ConvertingTask)
+        task = done.task.render if isinstance(done.task, ConvertingTask) else done.task
         try:
             if done.error is not None:
                 raise done.error
-            self._finish(task)
+            if isinstance(done.value, ConvertedShard):
+                self._record(task, done.value)
+            elif not converted:
+                self._finish(task)
         except Exception as exc:
             shutil.rmtree(task.raw, ignore_errors=True)
             failed = _worker_write_failure(task.log, task.raw)
@@ -303,23 +308,115 @@ class _Run:
         failed = _worker_write_failure(task.log, task.raw)
         if failed is not None:
             raise failed
-        shard, raw = self.shards[task.shard], task.raw
-        out = self.outputs[task.shard]
+        shard, out = self.shards[task.shard], self.outputs[task.shard]
         _check_images_there(task, shard, out.files)
-        conv = self.converter(raw)
-        for cam in shard.cameras:
-            for f in range(shard.start, shard.stop):
-                # rendered by an earlier run, or by an executor that does not stream
-                if f"frames/{cam}/{f:06d}.png" not in out.files:
-                    exr = raw / cam / f"{f:06d}.exr"
-                    if exr.exists():
-                        self.on_image(task, str(f), cam)
-        for cam in shard.cameras:
-            for name, _frame in shard.plates:
-                conv.plate(raw / "plates" / cam / f"{name}.exr", cam, name)
-                out.files.append(f"background/{cam}/{name}.png")
+        self.advance(_convert_rest(self.converter(task.raw), task, shard, out))
         _write_rows(self.work / "rows" / f"{shard.id}.json", out.rows, out.means)
         self.progress.mark_done(shard.id, self.writer.staging, out.files)
+
+    def _record(self, task: ShardTask, done: ConvertedShard) -> None:
+        """Record a shard converted where it rendered (its files are in the staging folder,
+        which the driver must see)."""
+        shard, out = self.shards[task.shard], done.outputs
+        missing = [f for f in out.files if not (self.writer.staging / f).is_file()]
+        if missing:
+            raise MhbenchError(
+                f"shard {shard.id}: its task converted it but {len(missing)} of its files "
+                f"(first {missing[0]}) are not in {self.writer.staging}; {_SHARED}"
+            )
+        self.outputs[task.shard] = out
+        with self.lock:
+            for key, seconds in done.timings.items():
+                self.task_timings[key] = self.task_timings.get(key, 0.0) + seconds
+        self.advance(done.images)
+        _write_rows(self.work / "rows" / f"{shard.id}.json", out.rows, out.means)
+        self.progress.mark_done(shard.id, self.writer.staging, out.files)
+
+
+_SHARED = (
+    "every node must write into the work folder the driver reads "
+    "(one shared file system, mounted at the same path)"
+)
+
+
+@dataclass(frozen=True)
+class ConvertingTask:
+    """A shard's render and its conversion, both where the task runs (a remote executor's
+    task, `render_and_convert`): the driver then only records the shard's rows and files."""
+
+    render: ShardTask
+    shard: Shard
+    scenario: Scenario
+    rcs: dict[str, RenderCamera]
+    staging: Path
+
+    @property
+    def log(self) -> Path:
+        """The shard's Blender log (`ShardTask.log`: where a retry keeps a dead try's)."""
+        return self.render.log
+
+
+@dataclass(frozen=True)
+class ConvertedShard:
+    """What `render_and_convert` gives back: the shard's rows and files, the images it
+    converted and the seconds per conversion step (`Converter.timings`)."""
+
+    outputs: _Outputs
+    images: int
+    timings: dict[str, float]
+
+
+def render_and_convert(task: ConvertingTask, report: Callable[[str, str], None]) -> ConvertedShard:
+    """Render a shard and convert its images into the staging folder, on the node that
+    runs the task (an `mhbench.executor.Executor` task function), with the same
+    `Converter` the driver uses, so the bytes are the same: the driver's CPU no longer
+    bounds a cluster (docs/scaling.md)."""
+    render, raw = task.render, task.render.raw
+    render_shard(render, report)
+    failed = _worker_write_failure(render.log, raw)
+    if failed is not None:
+        raise failed
+    out = _Outputs()
+    _check_images_there(render, task.shard, out.files)
+    conv = Converter(
+        task.scenario,
+        _read_back(raw, task.rcs),
+        {name: Warp.for_camera(rc) for name, rc in task.rcs.items()},
+        StagedFiles(task.staging),
+        load_part_geometry(raw / "parts.npz", task.scenario),
+        camera_order=list(task.rcs),
+    )
+    images = _convert_rest(conv, render, task.shard, out)
+    return ConvertedShard(out, images, dict(conv.timings))
+
+
+def _convert_image(conv: Converter, task: ShardTask, out: _Outputs, f: int, camera: str) -> None:
+    """Convert frame ``f`` of ``camera`` into the dataset, recording it in ``out``; removes
+    its raw images."""
+    exr = task.raw / camera / f"{f:06d}.exr"
+    vis, mean, written = conv.frame(exr, task.raw / "state" / f"{f:06d}.json", camera, f)
+    out.rows.extend(vis)
+    out.means.append(mean)
+    out.files.extend(written)
+    exr.unlink()
+    exr.with_name(f"{exr.stem}.ids.exr").unlink(missing_ok=True)
+
+
+def _convert_rest(conv: Converter, task: ShardTask, shard: Shard, out: _Outputs) -> int:
+    """Convert the images of ``shard`` not in ``out`` yet (rendered by an earlier run, or
+    by an executor that does not stream), then its plates; returns the images converted.
+    The caller has checked they are there (`_check_images_there`)."""
+    images = 0
+    for cam in shard.cameras:
+        for f in range(shard.start, shard.stop):
+            if f"frames/{cam}/{f:06d}.png" not in out.files:
+                _convert_image(conv, task, out, f, cam)
+                images += 1
+    for cam in shard.cameras:
+        for name, _frame in shard.plates:
+            conv.plate(task.raw / "plates" / cam / f"{name}.exr", cam, name)
+            out.files.append(f"background/{cam}/{name}.png")
+    return images
 
 
 def _check_images_there(task: ShardTask, shard: Shard, converted: list[str]) -> None:
@@ -337,8 +434,7 @@ def _check_images_there(task: ShardTask, shard: Shard, converted: list[str]) -> 
     if missing:
         raise MhbenchError(
             f"shard {shard.id}: its worker finished but {len(missing)} of its images "
-            f"(first {missing[0]}) are not in {task.raw}; every node must write into the "
-            "work folder the driver reads (one shared file system, mounted at the same path)"
+            f"(first {missing[0]}) are not in {task.raw}; {_SHARED}"
         )
 
 
@@ -677,9 +773,16 @@ def _generate(
     )
     failures: dict[str, str] = {}
     full: NoSpaceError | None = None
-    tasks = [run.task(sh) for sh in todo]
-    for finished in executor.map(render_shard, tasks, run.on_image):
-        shard_id = finished.task.shard
+    # A remote task converts its shard where it rendered it (the driver's CPU would bound a
+    # cluster, docs/scaling.md); locally the driver converts each image as it is reported.
+    tasks: list[Any] = [(run.converting_task if executor.remote else run.task)(sh) for sh in todo]
+    fn: Callable[[Any, Any], Any] = render_and_convert if executor.remote else render_shard
+    for finished in executor.map(fn, tasks, None if executor.remote else run.on_image):
+        shard_id = (
+            finished.task.shard
+            if isinstance(finished.task, ShardTask)
+            else finished.task.render.shard
+        )
         try:
             run.settle(finished)
         except WorkerFailed as exc:
@@ -706,6 +809,8 @@ def _generate(
     if done < len(shards):
         return GenerateResult(work, False, done, len(shards), time.perf_counter() - start, kept)
     timings = dict(run.converted.timings) if run.converted else {}
+    for key, seconds in run.task_timings.items():
+        timings[key] = timings.get(key, 0.0) + seconds
     timings.update(worker_timings(work / "logs"))
     path = _finalize(run, shards, len(times), _blender_version(work))
     return GenerateResult(
