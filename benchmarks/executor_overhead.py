@@ -20,9 +20,9 @@ the settling of each shard, the finalize step; all ``time.time()`` on this
 machine): before the first task starts (connecting to the cluster, Ray
 starting a worker process and importing mhbench there), between tasks (a
 slot freed to the next task started), and after the last task ends
-(conversion left to do and the finalize). The local executor converts each
-image while its shard renders; Ray only when the task returns, so the last
-shard's conversion runs after every render. Load: ``uptime``'s 1-minute
+(conversion left to do and the finalize). The local executor's driver
+converts each image while its shard renders; a Ray task converts its own
+shard after rendering it (its span here includes that). Load: ``uptime``'s 1-minute
 load average before each run and the cores other processes used during it
 (all of this machine's busy CPU minus the driver with its workers and the
 Ray cluster's processes). Nothing here asserts.
@@ -73,6 +73,20 @@ def _timed_render(folder: Path, task: Any, report: Any) -> None:
     )
 
 
+def _timed_task(folder: Path, task: Any, report: Any) -> Any:
+    """`render_and_convert` (a remote executor's task: the shard's render, then its
+    conversion on the node) with its start and end written as `_timed_render` does."""
+    from mhbench.generate.pipeline import render_and_convert
+
+    start = time.time()
+    done = render_and_convert(task, report)
+    end = time.time()
+    (folder / f"{task.render.shard}.json").write_text(
+        json.dumps({"start": start, "end": end, "pid": os.getpid()}), encoding="utf-8"
+    )
+    return done
+
+
 def timed(store: Callable[[tuple[float, float]], None], fn: Any) -> Any:
     """``fn`` that hands ``store`` its ``(start, end)`` (``time.time()``) on every call."""
 
@@ -109,6 +123,7 @@ def drive(args: argparse.Namespace) -> None:
     original_make = pipeline.make_executor
     pipeline.make_executor = make_executor
     pipeline.render_shard = functools.partial(_timed_render, times)
+    pipeline.render_and_convert = functools.partial(_timed_task, times)
     pipeline._Run.on_image = timed(events["image"].append, pipeline._Run.on_image)
     pipeline._Run.settle = timed(events["settle"].append, pipeline._Run.settle)
     pipeline._finalize = timed(events["finalize"].append, pipeline._finalize)

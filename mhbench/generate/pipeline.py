@@ -368,26 +368,39 @@ class ConvertedShard:
 
 def render_and_convert(task: ConvertingTask, report: Callable[[str, str], None]) -> ConvertedShard:
     """Render a shard and convert its images into the staging folder, on the node that
-    runs the task (an `mhbench.executor.Executor` task function), with the same
-    `Converter` the driver uses, so the bytes are the same: the driver's CPU no longer
-    bounds a cluster (docs/scaling.md)."""
+    runs the task (an `mhbench.executor.Executor` task function): each image as its worker
+    reports it, as the local driver does, with the same `Converter`, so the bytes are the
+    same, and the driver's CPU no longer bounds a cluster (docs/scaling.md). ``report`` is
+    not called (the executor cannot stream)."""
     render, raw = task.render, task.render.raw
-    render_shard(render, report)
+    out = _Outputs()
+    made: list[Converter] = []
+
+    def converter() -> Converter:  # the worker writes the cameras before its first image
+        if not made:
+            made.append(
+                Converter(
+                    task.scenario,
+                    _read_back(raw, task.rcs),
+                    {name: Warp.for_camera(rc) for name, rc in task.rcs.items()},
+                    StagedFiles(task.staging),
+                    load_part_geometry(raw / "parts.npz", task.scenario),
+                    camera_order=list(task.rcs),
+                )
+            )
+        return made[0]
+
+    def on_image(frame: str, camera: str) -> None:
+        if frame not in ("plate", "calib") and camera != "skipped":
+            _convert_image(converter(), render, out, int(frame), camera)
+
+    render_shard(render, on_image)
     failed = _worker_write_failure(render.log, raw)
     if failed is not None:
         raise failed
-    out = _Outputs()
     _check_images_there(render, task.shard, out.files)
-    conv = Converter(
-        task.scenario,
-        _read_back(raw, task.rcs),
-        {name: Warp.for_camera(rc) for name, rc in task.rcs.items()},
-        StagedFiles(task.staging),
-        load_part_geometry(raw / "parts.npz", task.scenario),
-        camera_order=list(task.rcs),
-    )
-    images = _convert_rest(conv, render, task.shard, out)
-    return ConvertedShard(out, images, dict(conv.timings))
+    _convert_rest(converter(), render, task.shard, out)
+    return ConvertedShard(out, len(out.means), dict(converter().timings))
 
 
 def _convert_image(conv: Converter, task: ShardTask, out: _Outputs, f: int, camera: str) -> None:
