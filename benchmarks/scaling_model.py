@@ -17,9 +17,8 @@ file and only models):
     shard); sizes at other resolutions are scaled by the pixel count;
 (c) the driver's conversion seconds per image (`Converter` timings:
     read_exr_s + write_image_s + ground_truth_s) and the worker's render
-    seconds per image at one thread (the Ray task's one CPU), both from those
-    shards run through Ray, where the driver converts after the task returns
-    with nothing else rendering;
+    seconds per image at one thread (a Ray task's one CPU), both from those
+    shards rendered by the local executor (two slots: one render thread each);
 (d) the driver's other work per shard: ``Progress.mark_done`` (sha256 of the
     shard's files, then progress.json rewritten whole, which grows with every
     shard done), timed on the shards above and on a synthetic progress.json
@@ -29,8 +28,10 @@ file and only models):
 Modelled (closed form, steady state; the assumptions are printed with the
 figures): images/s as the least of what the cores render, what one driver
 converts, what the shared file system and the driver's network carry and
-what Ray schedules, for the driver converting (as now) and for the
-conversion moved into the task (on the node). Nothing here asserts.
+what Ray schedules, for three ways: one driver converting every image (the
+local executor's way), each task converting its shard on its node with the
+raw EXRs in the shared work folder (the Ray executor), and the same with the
+raw EXRs on the node's own disk (not built). Nothing here asserts.
 """
 
 from __future__ import annotations
@@ -111,7 +112,9 @@ def _size(paths: list[Path]) -> int:
 
 
 def measure_shard(loaded: Any, tmp: Path, label: str) -> dict[str, Any]:
-    """One generate() through the Ray executor, with sizes and driver timings recorded."""
+    """One generate() by the local executor (the driver converting each image as it is
+    reported; two worker slots, so a shard renders with one thread, as a Ray task's one
+    CPU), with sizes and timings recorded."""
     from mhbench.generate import GenerateOptions, generate, pipeline
     from mhbench.generate.progress import Progress
 
@@ -150,9 +153,9 @@ def measure_shard(loaded: Any, tmp: Path, label: str) -> dict[str, Any]:
     pipeline._finalize = timed(lambda t: spans.update(finalize_s=t[1] - t[0]), original_finalize)
     try:
         out = Path(tempfile.mkdtemp(prefix=f"{label}-", dir=tmp))
-        print(f"  [{label}: generate() through Ray ...]", flush=True)
+        print(f"  [{label}: generate() ...]", flush=True)
         t0 = time.perf_counter()
-        result = generate(loaded, out, GenerateOptions(executor="ray"))
+        result = generate(loaded, out, GenerateOptions(workers=2))
         wall = time.perf_counter() - t0
     finally:
         pipeline._Run.on_image, pipeline._Run.settle = original_image, original_settle
@@ -343,47 +346,45 @@ def model(m: dict[str, Any], args: argparse.Namespace) -> None:
         "  assumed: rendering scales linearly with cores and nodes (cores like this machine's); "
         f"a shared file system of {args.fs_gbps:g} Gbit/s in all; the driver's network "
         f"{args.nic_gbps:g} Gbit/s each way; Ray's task rate as measured here; progress.json "
-        f"at a {args.job_shards}-shard job; the driver's page cache holds what it wrote; with "
-        "the conversion in the task, raw EXRs stay on the node's own disk"
+        f"at a {args.job_shards}-shard job; the driver's page cache holds what it wrote"
     )
-    caps_driver = {  # the driver converts (now)
+    caps_driver = {  # one driver converts (the local executor's way)
         "render": lambda n: n * args.cores / r,
         "driver CPU": lambda n: 1 / (d + hashing + progress),
         "shared FS": lambda n: fs / (2 * e + p),  # EXR written and read, PNG written
         "driver network": lambda n: nic / max(e, p),  # EXR in, PNG out
         "Ray scheduling": lambda n: ray_rate * per_shard,
     }
-    caps_task = {  # the task converts on its node; the driver hashes and merges rows
+    caps_task = {  # each task converts its shard (the Ray executor); raw in the shared folder
         "render": lambda n: n * args.cores / (r + d),
         "driver CPU": lambda n: 1 / (hashing + progress),
-        "shared FS": lambda n: fs / (2 * p),  # PNG written by the node, read to hash
-        "driver network": lambda n: nic / p,
+        "shared FS": lambda n: fs / (2 * e + 2 * p),  # EXR and PNG written and read back
+        "driver network": lambda n: nic / p,  # PNGs read to hash them
         "Ray scheduling": lambda n: ray_rate * per_shard,
     }
+    caps_local = {**caps_task, "shared FS": lambda n: fs / (2 * p)}  # raw on the node's disk
     shards_300 = -(-300 // FRAMES_PER_SHARD)
     nodes = [n for n in (1, 2, 3, 5, 10, 20, 50, 100, 200, 500) if n <= args.max_nodes]
     rows = []
-    for n in nodes:
-        a = {k: f(n) for k, f in caps_driver.items()}
-        b = {k: f(n) for k, f in caps_task.items()}
-        la, lb = min(a, key=a.__getitem__), min(b, key=b.__getitem__)
-        one = min(min(n * args.cores, shards_300) / r, *(v for k, v in a.items() if k != "render"))
-        rows.append(
-            (str(n), str(n * args.cores), f"{a[la]:.1f}", la, f"{b[lb]:.1f}", lb, f"{one:.1f}")
-        )
-    table(
-        rows,
-        (
-            "nodes",
-            "cores",
-            "img/s, driver converts",
-            "bound by",
-            "img/s, task converts",
-            "bound by",
-            "img/s, one 300-frame generate",
-        ),
+    ways = (
+        ("driver converts", caps_driver),
+        ("task converts", caps_task),
+        ("task converts, raw on node disk", caps_local),
     )
-    for name, caps in (("driver converts", caps_driver), ("task converts", caps_task)):
+    for n in nodes:
+        row = [str(n), str(n * args.cores)]
+        for _name, caps in ways:
+            at = {k: f(n) for k, f in caps.items()}
+            least = min(at, key=at.__getitem__)
+            row += [f"{at[least]:.1f}", least]
+        one = min(
+            min(n * args.cores, shards_300) / (r + d),
+            *(f(n) for k, f in caps_task.items() if k != "render"),
+        )
+        rows.append((*row, f"{one:.1f}"))
+    heads = [h for name, _ in ways for h in (f"img/s, {name}", "bound by")]
+    table(rows, ("nodes", "cores", *heads, "img/s, one 300-frame generate (Ray)"))
+    for name, caps in ways:
         fixed = ", ".join(f"{k} {f(1):.0f}" for k, f in caps.items() if k != "render")
         print(f"  caps, images/s, {name}: render {caps['render'](1):.1f} a node; {fixed}")
     limit = 1 / (d + hashing + progress)
@@ -392,10 +393,9 @@ def model(m: dict[str, Any], args: argparse.Namespace) -> None:
         f"image it spends {1000 * d:.1f} ms converting, {1000 * hashing:.2f} ms hashing for "
         f"progress.json and {1000 * progress:.2f} ms rewriting it"
     )
-    fs_nodes = caps_task["shared FS"](1) * (r + d) / args.cores
-    print(
-        f"  with the conversion in the task, the shared FS is the limit from {fs_nodes:.0f} nodes"
-    )
+    for name, caps in ways[1:]:
+        fs_nodes = caps["shared FS"](1) * (r + d) / args.cores
+        print(f"  {name}: the shared FS is the limit from {fs_nodes:.0f} nodes")
     print(
         f"  one generate() of a 300-frame scenario has {shards_300} shards: at one CPU a task "
         f"it keeps at most {shards_300} cores busy ({shards_300 / r:.1f} images/s), whatever "
