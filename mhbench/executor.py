@@ -71,7 +71,8 @@ def usable_cpus() -> int:
 
 class LocalExecutor(Executor):
     """``workers`` tasks at once, each driven by one thread of this process (a render task
-    starts its Blender worker process from there); the cores are split between them."""
+    starts its Blender worker process from there); the cores are split between them. One
+    worker runs each task in the calling thread."""
 
     name = "local"
     streams = True
@@ -95,6 +96,15 @@ class LocalExecutor(Executor):
                 return lambda *event: None
             return lambda *event: on_progress(task, *event)
 
+        if self.workers == 1:  # in this thread: Ctrl-C and SIGTERM reach the running task
+            for task in tasks:
+                try:
+                    value = fn(task, reporter(task))
+                except Exception as exc:
+                    yield Finished(task, error=exc)
+                else:
+                    yield Finished(task, value)
+            return
         todo = iter(tasks)
         with ThreadPoolExecutor(max_workers=self.workers) as pool:
             running: dict[Future[R], T] = {}

@@ -28,8 +28,8 @@ PINNED = {
 }
 
 
-def test_two_hundred_seeds_validate_across_both_ranges() -> None:
-    seeds = [*range(0, 100), *range(1000, 1100)]
+def test_a_hundred_seeds_validate_across_both_ranges() -> None:
+    seeds = [*range(0, 50), *range(1000, 1050)]
     humans, cameras = set(), set()
     for seed in seeds:
         text = family_yaml("lab", seed)

@@ -1,9 +1,9 @@
 """The robustness-curve page from real renders: a sweep of the built-in smoke scenario
-(160x120, 3 frames, Workbench) over 3 light powers x 3 seeds, evaluated by two trackers
-through the CLI; every point of the page is the mean of the runs' results.json.
+(160x120, 3 frames, Workbench) over 3 light powers x 3 seeds, evaluated through the CLI
+(two runs at once); every point of the page is the mean of the runs' results.json.
 
-About 60 s on a two-core machine: 12 s to render the 9 variants, the rest to evaluate them
-twice and to report (18 run pages).
+About 35 s on a two-core machine: 12 s to render the 9 variants, the rest to evaluate them
+and to report (9 run pages). Several trackers' lines: tests/test_reports_curves.py.
 """
 
 from __future__ import annotations
@@ -43,33 +43,20 @@ def test_a_rendered_sweep_gets_its_curves_page(tmp_path: Path) -> None:
     )
     variants = sorted(ds.iterdir())
     assert len(variants) == 9
-    for tracker, extra in (("occupancy-kalman", []), ("oracle", ["--param", "noise_m=0.2"])):
-        out = tmp_path / tracker
-        args = ["eval", *map(str, variants), "-o", str(out), "--tracker", tracker, *extra]
-        assert main([*args, "--no-report"]) == 0
+    out = tmp_path / "occupancy-kalman"
+    args = ["eval", *map(str, variants), "-o", str(out), "--tracker", "occupancy-kalman"]
+    assert main([*args, "--workers", "2", "--no-report"]) == 0
     site = tmp_path / "site"
-    assert (
-        main(
-            [
-                "report",
-                str(tmp_path / "occupancy-kalman"),
-                str(tmp_path / "oracle"),
-                "-o",
-                str(site),
-            ]
-        )
-        == 0
-    )
+    assert main(["report", str(out), "-o", str(site)]) == 0
     page = site / "curves" / "lightsweep" / "index.html"
     assert 'href="curves/lightsweep/index.html"' in (site / "index.html").read_text("utf-8")
     assert (page.parent / "curves.svg").is_file()
     html = page.read_text(encoding="utf-8")
     with ExitStack() as within:
-        runs = load_runs([tmp_path / "occupancy-kalman", tmp_path / "oracle"])
-        (sweep,) = find_sweeps(_entries(runs, within))
+        (sweep,) = find_sweeps(_entries(load_runs([out]), within))
         assert sweep.variables == ["lights[*].power_w"]
         curves = sweep_curves(sweep)
-        assert [c.tracker for c in curves] == ["occupancy-kalman", "oracle"]
+        assert [c.tracker for c in curves] == ["occupancy-kalman"]
         for c in curves:
             assert [p.x for p in c.points["MOTA"]] == [2.0, 20.0, 200.0]
             for p in c.points["MOTA"]:
