@@ -4,7 +4,7 @@ this machine (`ray_cluster`: a head and a second node, one CPU each, for the mod
 
 Evaluation through Ray writes the run folders a local evaluation writes (the tracker in
 the Ray worker, in a child process, or a command; through the CLI too); tasks no node
-could take are refused. Every Ray run of the two-shard scenario equals a local run byte for byte: plain; with the
+could take are refused; a suite renders and runs on Ray what it does locally. Every Ray run of the two-shard scenario equals a local run byte for byte: plain; with the
 long shard's Blender worker and then the Ray worker of its retry SIGKILLed; with the
 driver SIGKILLed and the same command run again with ``--resume``; with the second node's
 raylet SIGKILLed. A crashing Blender is retried, then reported with every try's log."""
@@ -390,6 +390,33 @@ def test_the_cli_evaluates_a_tracker_command_through_ray(
     )
     assert run_folders(tmp_path / "ray") == run_folders(tmp_path / "local")
     assert capsys.readouterr().out.count("ds [tracker-cmd, initial]: MOTA") == 2
+
+
+def test_a_suite_through_ray_renders_and_runs_what_a_local_suite_does(
+    cluster: RayCluster, tmp_path: Path
+) -> None:
+    from mhbench.suite import Suite, SuiteScenario, run_suite
+
+    suite = Suite("tiny", "for tests", (SuiteScenario("smoke", builtin="smoke"),))
+    kw: dict[str, Any] = {"tracker": "oracle", "protocol": "oracle", "quick": True}
+    local = run_suite(suite, tmp_path / "local", echo=lambda line: None, **kw)
+    lines: list[str] = []
+    ray = run_suite(
+        suite, tmp_path / "ray", executor="ray", address=cluster.address, echo=lines.append, **kw
+    )
+    assert not ray.failed
+    headline = ("MOTA", "IDF1", "HOTA")
+    assert [ray.means()[m]["mean"] for m in headline] == [
+        local.means()[m]["mean"] for m in headline
+    ]
+    assert lines[1].startswith("  smoke: MOTA 1.000")
+    dataset = Path("datasets") / "quick" / "smoke"
+    _assert_same_dataset(tmp_path / "ray" / dataset, tmp_path / "local" / dataset)
+    runs = Path("runs") / "oracle" / "smoke"
+    got = run_folders(tmp_path / "ray" / runs)  # naming its dataset under ray/, not local/
+    got["results.json"] = got["results.json"].replace(b"/ray/datasets/", b"/local/datasets/")
+    got["run.json"]["dataset"] = got["run.json"]["dataset"].replace("/ray/", "/local/")
+    assert got == run_folders(tmp_path / "local" / runs)
 
 
 def test_ray_refuses_tasks_no_node_could_take(cluster: RayCluster) -> None:

@@ -803,6 +803,8 @@ def _generate(
         except Exception as exc:  # a conversion bug must not stop the other shards
             failures[shard_id] = f"{type(exc).__name__}: {exc}"
             full = full or no_space_error(exc, work / "raw" / shard_id)
+    if executor.remote:  # every task has ended: what a killed try was writing is garbage
+        remove_temporaries(writer.staging)
     if full is not None:
         with contextlib.suppress(OSError):  # the disk is full: progress.json may not fit
             progress.mark_failed(failures)
