@@ -564,7 +564,7 @@ def crowd(tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_oracle_with_5cm_noise_scores_as_it_should(crowd: Path, tmp_path: Path) -> None:
     from mhbench.cli import main
 
-    args = ["eval", str(crowd), "--tracker", "oracle", "--param", "noise_m=0.05"]
+    args = ["eval", str(crowd), "--tracker", "oracle", "--param", "noise_m=0.05", "--no-report"]
     assert main([*args, "-o", str(tmp_path)]) == 0
     results = json.loads((tmp_path / crowd.name / "results.json").read_text())
     overall = results["axis_errors"]["overall"]

@@ -178,7 +178,9 @@ def test_generate_then_eval_with_both_baselines(
     dataset = tmp_path / "data" / "okal-e2e"
     for tracker in ("occupancy-kalman", "oracle"):
         out = tmp_path / tracker
-        assert main(["eval", str(dataset), "--tracker", tracker, "-o", str(out)]) == 0
+        assert (
+            main(["eval", str(dataset), "--tracker", tracker, "--no-report", "-o", str(out)]) == 0
+        )
         assert (out / "okal-e2e" / "results.json").is_file()
         summary = pd.read_csv(out / "okal-e2e" / "summary.csv")
         assert list(summary["run"]) == [tracker]
