@@ -410,9 +410,7 @@ def evaluate_run(
 
     dataset, out = Path(dataset), Path(out_dir)
     protocol, suite = config.protocol, config.suite
-    check_output_folder(out)
-    for stale in RESULT_FILES:
-        (out / stale).unlink(missing_ok=True)
+    _clear_run_folder(out)
     run = None
     try:
         with dataset_folder(dataset) as root:
@@ -554,13 +552,18 @@ def _run_task(task: _RunTask, report: Report) -> _RunDone:
     return _RunDone(outcome, time.perf_counter() - t0, files)
 
 
-def _write_run_folder(out: Path, files: dict[str, bytes]) -> None:
-    """A remote run's files, written by the driver into ``out`` (each atomically), after
-    removing what an earlier run left there (as `evaluate_run` does)."""
+def _clear_run_folder(out: Path) -> None:
+    """Refuse ``out`` where it cannot be a run folder; remove what an earlier run left."""
     check_output_folder(out)
-    out.mkdir(parents=True, exist_ok=True)
     for stale in RESULT_FILES:
         (out / stale).unlink(missing_ok=True)
+
+
+def _write_run_folder(out: Path, files: dict[str, bytes]) -> None:
+    """A remote run's files, written by the driver into ``out`` (each atomically), in
+    place of what an earlier run left there."""
+    _clear_run_folder(out)
+    out.mkdir(parents=True, exist_ok=True)
     for name, blob in files.items():
         atomic_write_bytes(out / name, blob)
 
@@ -583,7 +586,8 @@ def evaluate_runs(
 
     The runs are ``executor``'s tasks (default: one at a time in this process, with the
     harness's progress bar when ``progress``); a remote executor's runs come back as
-    files the driver writes, so the run folders are the same bytes wherever they ran.
+    files the driver writes, so a run folder holds what a local run writes (its clock's
+    fields aside, which differ between any two runs).
     ``datasets`` is read one at a time as the runs go, so a caller may produce each
     dataset just before its run; ``on_run`` is called with each outcome as it comes (the
     caller's display; in the order runs finish). A failed run is in the report

@@ -3,12 +3,12 @@
 A task is a picklable value and ``fn`` a module-level function of
 ``(task, report)``; the executor runs ``fn`` for every task and yields each
 as it finishes. Tasks are taken from their iterable as the run goes (a caller
-may produce each just before it is needed, as a suite renders its datasets). ``report(*event)`` hands an event to the driver's
-``on_progress(task, *event)``: the local executor calls it as it happens (in
-the task's driver thread); Ray cannot stream, so there ``report`` does
-nothing and the caller does on the driver, after the task, what the events
-would have done. Callers pick an executor by name (`make_executor`) and
-never know which runs.
+may produce each just before it is needed, as a suite renders its datasets).
+``report(*event)`` hands an event to the driver's ``on_progress(task, *event)``
+on the local executor, as it happens (in the task's driver thread). A remote
+executor (Ray) cannot stream: its tasks do there what the events would have
+made the driver do (a render task converts its own images) and return it.
+Callers pick an executor by name (`make_executor`) and never know which runs.
 """
 
 from __future__ import annotations
@@ -41,11 +41,10 @@ class Executor(ABC):
     """Runs tasks somewhere; one instance per run."""
 
     name: ClassVar[str]
-    streams: ClassVar[bool]
-    """Whether ``report`` reaches ``on_progress`` while a task runs."""
     remote: ClassVar[bool]
     """Whether a task may run on another machine: it then sees the driver's files only
-    through a shared file system, and what it returns comes back through the executor."""
+    through a shared file system, what it returns comes back through the executor, and
+    ``report`` reaches no ``on_progress``."""
 
     @property
     @abstractmethod
@@ -75,7 +74,6 @@ class LocalExecutor(Executor):
     worker runs each task in the calling thread."""
 
     name = "local"
-    streams = True
     remote = False
 
     def __init__(self, workers: int = 1) -> None:

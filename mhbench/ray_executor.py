@@ -1,9 +1,11 @@
 """The Ray executor (``pip install mhbench[ray]``): each task a Ray task declaring its CPUs.
 
 Imported only by ``make_executor("ray")``. Render tasks write into the work
-folder the driver names (absolute paths), so every node must see it (a
-shared file system); the driver converts the images, writes the tables and
-the manifest last, as a local run does. A task whose Blender worker fails
+folder the driver names (absolute paths) and convert their images into the
+dataset's staging folder beside it, so every node must see it (a shared file
+system); the driver records each shard, writes the tables and the manifest
+last, as a local run does. Evaluation tasks return their run folders
+through Ray's object store (`mhbench.evaluate`). A task whose Blender worker fails
 (`WorkerFailed`) or whose Ray worker or node dies is run again, at most
 ``max_retries`` more times; each failed attempt's log is kept next to the
 shard's log as ``<shard>.log.1``, ``.2``, ... (the ``.log`` itself is the
@@ -85,7 +87,6 @@ class RayExecutor(Executor):
     ``gpus_per_task`` GPUs each (Ray places a task only where they are free)."""
 
     name = "ray"
-    streams = False
     remote = True
 
     def __init__(

@@ -210,7 +210,7 @@ def render_identity(manifest: Manifest) -> dict[str, object]:
     }
     if p.engine != "cycles" or any(r.bvh == "embree" for r in p.renders) or not p.deterministic:
         identity["cpu_flags"] = ",".join(p.cpu_flags)
-    if any(r.device != "CPU" for r in p.renders):  # GPU renders: the backend and the cards
+    if p.on_gpu:  # the backend and the cards
         identity["device"] = ",".join(sorted({" ".join((r.device, *r.gpus)) for r in p.renders}))
     return identity
 

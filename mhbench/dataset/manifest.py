@@ -144,6 +144,11 @@ class Provenance(BaseModel):
     opencv: str | None = None
     zlib: str | None = None
 
+    @property
+    def on_gpu(self) -> bool:
+        """Whether a worker rendered on a GPU (what format 1.3 added)."""
+        return any(r.device != "CPU" for r in self.renders)
+
 
 class Manifest(BaseModel):
     """The parsed ``manifest.json``.
@@ -296,8 +301,7 @@ def format_version_of(provenance: Provenance | None) -> str:
     """The oldest format whose fields a manifest with ``provenance`` uses: ``"1.3"`` where
     a worker rendered on a GPU (`RenderProvenance` ``device``, ``gpus``), else ``"1.2"``,
     so that a CPU dataset's manifest keeps its bytes."""
-    on_gpu = provenance is not None and any(r.device != "CPU" for r in provenance.renders)
-    return FORMAT_VERSION if on_gpu else "1.2"
+    return FORMAT_VERSION if provenance is not None and provenance.on_gpu else "1.2"
 
 
 def manifest_bytes(manifest: Manifest) -> bytes:

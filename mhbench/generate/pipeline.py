@@ -288,14 +288,13 @@ class _Run:
         on a full disk Blender reports a failed image write, goes on, and the worker
         renames the truncated image into place (a resume would skip it for good).
         """
-        converted = isinstance(done.task, ConvertingTask)
-        task = done.task.render if isinstance(done.task, ConvertingTask) else done.task
+        task = _render_of(done.task)
         try:
             if done.error is not None:
                 raise done.error
             if isinstance(done.value, ConvertedShard):
                 self._record(task, done.value)
-            elif not converted:
+            else:
                 self._finish(task)
         except Exception as exc:
             shutil.rmtree(task.raw, ignore_errors=True)
@@ -325,9 +324,8 @@ class _Run:
                 f"(first {missing[0]}) are not in {self.writer.staging}; {_SHARED}"
             )
         self.outputs[task.shard] = out
-        with self.lock:
-            for key, seconds in done.timings.items():
-                self.task_timings[key] = self.task_timings.get(key, 0.0) + seconds
+        for key, seconds in done.timings.items():  # settled on the driver's one thread
+            self.task_timings[key] = self.task_timings.get(key, 0.0) + seconds
         self.advance(done.images)
         _write_rows(self.work / "rows" / f"{shard.id}.json", out.rows, out.means)
         self.progress.mark_done(shard.id, self.writer.staging, out.files)
@@ -354,6 +352,11 @@ class ConvertingTask:
     def log(self) -> Path:
         """The shard's Blender log (`ShardTask.log`: where a retry keeps a dead try's)."""
         return self.render.log
+
+
+def _render_of(task: ShardTask | ConvertingTask) -> ShardTask:
+    """The render part of an executor's task (all of a local one)."""
+    return task.render if isinstance(task, ConvertingTask) else task
 
 
 @dataclass(frozen=True)
@@ -419,10 +422,10 @@ def _convert_rest(conv: Converter, task: ShardTask, shard: Shard, out: _Outputs)
     """Convert the images of ``shard`` not in ``out`` yet (rendered by an earlier run, or
     by an executor that does not stream), then its plates; returns the images converted.
     The caller has checked they are there (`_check_images_there`)."""
-    images = 0
+    images, converted = 0, set(out.files)
     for cam in shard.cameras:
         for f in range(shard.start, shard.stop):
-            if f"frames/{cam}/{f:06d}.png" not in out.files:
+            if f"frames/{cam}/{f:06d}.png" not in converted:
                 _convert_image(conv, task, out, f, cam)
                 images += 1
     for cam in shard.cameras:
@@ -724,10 +727,10 @@ def _generate(
     opts_cmd = WorkerCommand(opts.blender)
     opts_cmd.check()
     device = opts.device or s.render.device
-    if device == "gpu" and s.render.engine == "cycles":  # before any file: no GPU, no dataset
+    on_gpu = device == "gpu" and s.render.engine == "cycles"
+    if on_gpu:  # before any file: no GPU, no dataset
         opts_cmd.probe_gpu()
-    gpus = 1 if device == "gpu" and s.render.engine == "cycles" else 0
-    executor = make_executor(opts.executor, opts.workers, opts.address, gpus_per_task=gpus)
+    executor = make_executor(opts.executor, opts.workers, opts.address, gpus_per_task=int(on_gpu))
     identity = work / "scenario.sha256"
     if work.exists() and not (
         opts.resume and identity.is_file() and identity.read_text().strip() == s.content_hash()
@@ -791,11 +794,7 @@ def _generate(
     tasks: list[Any] = [(run.converting_task if executor.remote else run.task)(sh) for sh in todo]
     fn: Callable[[Any, Any], Any] = render_and_convert if executor.remote else render_shard
     for finished in executor.map(fn, tasks, None if executor.remote else run.on_image):
-        shard_id = (
-            finished.task.shard
-            if isinstance(finished.task, ShardTask)
-            else finished.task.render.shard
-        )
+        shard_id = _render_of(finished.task).shard
         try:
             run.settle(finished)
         except WorkerFailed as exc:
@@ -803,8 +802,9 @@ def _generate(
         except Exception as exc:  # a conversion bug must not stop the other shards
             failures[shard_id] = f"{type(exc).__name__}: {exc}"
             full = full or no_space_error(exc, work / "raw" / shard_id)
-    if executor.remote:  # every task has ended: what a killed try was writing is garbage
-        remove_temporaries(writer.staging)
+    # Every task has ended, so nothing writes: what a killed try (a Ray worker or node that
+    # died) was writing is garbage the publish would refuse.
+    remove_temporaries(writer.staging)
     if full is not None:
         with contextlib.suppress(OSError):  # the disk is full: progress.json may not fit
             progress.mark_failed(failures)

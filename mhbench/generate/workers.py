@@ -77,8 +77,8 @@ class WorkerCommand:
 
     def probe_gpu(self) -> dict[str, Any]:
         """The GPU that ``render.device gpu`` renders on, found by a worker that renders
-        nothing (about 1.5 s with the bpy wheel): ``{"backend": "OPTIX", "devices":
-        [names], "tried": [[backend, why], ...], "blender": version}``. Raises
+        nothing (1.1 s with the bpy wheel on a two-core machine): ``{"backend": "OPTIX",
+        "devices": [names], "tried": [[backend, why], ...], "blender": version}``. Raises
         `UserInputError` naming every backend Blender looked for when there is none."""
         proc = subprocess.run(
             self.argv(PROBE_GPU),
