@@ -139,6 +139,31 @@ def test_tasks_of_a_remote_executor_convert_their_shards_into_the_same_bytes(
     _assert_same_dataset(result.path, reference)
 
 
+def test_a_task_that_converts_into_another_folder_fails_its_shard_by_name(
+    scenarios: dict[str, Path], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A node that does not share the driver's staging folder: its task's PNGs land in a
+    folder of its own, and the driver says so instead of failing on a missing file."""
+    import dataclasses
+
+    import mhbench.generate.pipeline as pipeline
+
+    convert = pipeline.render_and_convert
+    elsewhere = tmp_path / "elsewhere"
+
+    def on_its_own_disk(task: Any, report: Any) -> Any:
+        return convert(dataclasses.replace(task, staging=elsewhere), report)
+
+    monkeypatch.setattr(pipeline, "render_and_convert", on_its_own_disk)
+    monkeypatch.setattr(pipeline, "make_executor", lambda *a, **kw: _RemoteLocal(2))
+    with pytest.raises(MhbenchError) as info:
+        generate(load_scenario(scenarios["one"]), tmp_path / "out", GenerateOptions(workers=2))
+    message = str(info.value)
+    assert "shard frames-000000: its task converted it but" in message
+    assert "one shared file system" in message and (elsewhere / "frames").is_dir()
+    assert not (tmp_path / "out" / "one").exists()
+
+
 @pytest.fixture(scope="module")
 def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[RayCluster]:
     """A head and a second node, one CPU each, for this module (joined by this process)."""
