@@ -120,10 +120,11 @@ class LightChange:
         changed = self.detector.update(self.light_classes)
         if not self.params.update:
             return []
-        occupied = regions(self.params.rebuild_margin_m, 0.0)
         started = [int(c) for c in np.flatnonzero(changed)]
-        for c in started:
-            self._start(c, images[c], occupied[c])
+        if started:  # the regions only then: an occlusion test, 2-3 ms a frame
+            occupied = regions(self.params.rebuild_margin_m, 0.0)
+            for c in started:
+                self._start(c, images[c], occupied[c])
         return started
 
     def segment(self, images: list[np.ndarray], regions: Regions) -> Foreground:
@@ -131,13 +132,16 @@ class LightChange:
         mask is mostly foreground sees a light its reference does not fit (a change the
         classifier missed, a flicker): with ``background__update`` on it starts a rebuild
         like on a class change; either way it sits the detection scan out."""
+        import cv2
+
         rebuilding = np.array([r.active for r in self.rebuilders])
         masks: list[np.ndarray | None] = [
             None if busy else bg.apply(img)
             for bg, img, busy in zip(self.backgrounds, images, rebuilding, strict=True)
         ]
         limit = filled(self.params.max_foreground, "background__max_foreground")
-        unfit = np.array([m is not None and m.mean() > limit for m in masks])
+        # the masks are 0/1: their mean is the share of non-zero pixels (one OpenCV pass)
+        unfit = np.array([m is not None and cv2.countNonZero(m) / m.size > limit for m in masks])
         started: list[int] = []
         if self.params.update and unfit.any():
             occupied = regions(self.params.rebuild_margin_m, 0.0)
