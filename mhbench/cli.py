@@ -384,7 +384,7 @@ def eval_(
 
 @app.command()
 def suite(
-    name: Annotated[str, typer.Argument(help="Suite: dev (tune here) or test (report here).")],
+    name: Annotated[str, typer.Argument(help="Suite: dev (tune here), test or robots (report here).")],
     output: Annotated[Path, typer.Option("-o", "--output", help="Suite folder (shared by runs).")],
     tracker: TrackerOption = None,
     param: ParamOption = None,
@@ -516,6 +516,46 @@ def trackers() -> None:
             for k, v in entry.cls.default_params().items()
         )
         typer.echo(f"{name}  {entry.target}  ({params})")
+
+
+@app.command("train-verifier")
+def train_verifier(
+    datasets: Annotated[list[Path], typer.Argument(help="Training dataset folders.")],
+    output: Annotated[Path, typer.Option("-o", "--output", help="Model JSON to write.")],
+    features: Annotated[
+        str, typer.Option(help="Feature kind: shape, hog, silhouette or shape+hog.")
+    ] = "shape",
+    c: Annotated[float, typer.Option("--C", help="SVM regularisation C (larger: less).")] = 1.0,
+    every: Annotated[int, typer.Option(help="Take every N-th frame.", min=1)] = 1,
+    test: Annotated[
+        list[Path] | None, typer.Option(help="Held-out dataset, scored (repeat).")
+    ] = None,
+) -> None:
+    """Train the reference tracker's person verifier (a linear SVM) on generated datasets."""
+    import shlex
+
+    from mhbench.trackers.reference.verifier import FeatureSpec
+    from mhbench.trackers.reference.verifier_train import format_score
+    from mhbench.trackers.reference.verifier_train import train_verifier as train
+
+    args = ["mhbench", "train-verifier", *map(str, datasets), "-o", str(output)]
+    args += ["--features", features, "--C", repr(c), "--every", str(every)]
+    for t in test or []:
+        args += ["--test", str(t)]
+    model, train_score, test_score = train(
+        datasets,
+        output,
+        spec=FeatureSpec(kind=features),
+        C=c,
+        test=test or (),
+        every=every,
+        command=shlex.join(args),
+    )
+    typer.echo(f"trained on {train_score['n']} points: {model.provenance['kind_counts']}")
+    typer.echo("training points:\n" + format_score(train_score))
+    if test_score is not None:
+        typer.echo("held-out points:\n" + format_score(test_score))
+    typer.echo(f"wrote {output}")
 
 
 @app.command("train-lighting")

@@ -10,7 +10,7 @@ from pathlib import Path
 
 from mhbench.errors import UserInputError
 
-__all__ = ["not_regular", "position_of", "read_regular_file"]
+__all__ = ["not_regular", "position_of", "read_json_file", "read_regular_file", "write_json_file"]
 
 MiB = 1 << 20
 
@@ -72,3 +72,31 @@ def read_regular_file(
             "(the limit is passed here); see the limits in docs/limits.md."
         )
     return data
+
+
+def read_json_file(path: str | os.PathLike[str], what: str) -> object:
+    """The JSON data of the file at ``path``; a missing file or bad JSON is one
+    `UserInputError` naming the file (and line:column), ``what`` says what was expected
+    (``"lighting model"``)."""
+    import json
+
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise UserInputError(f"{p}: no such {what} file") from None
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as e:
+        raise UserInputError(f"{p}:{e.lineno}:{e.colno}: not valid JSON: {e.msg}") from None
+
+
+def write_json_file(path: str | os.PathLike[str], data: object) -> None:
+    """Write ``data`` as strict JSON (one-space indent, a final newline) to ``path``
+    atomically."""
+    import json
+
+    from mhbench.dataset.atomic import atomic_write_bytes
+
+    text = json.dumps(data, indent=1, allow_nan=False) + "\n"
+    atomic_write_bytes(Path(path), text.encode("utf-8"))

@@ -63,6 +63,10 @@ PAPER_SCENARIOS = (
     "paper-robot",
 )
 
+ROBOT_SCENARIOS = ("robot-corner", "robot-long-arm", "box-trolley")
+"""Held-out machines in view: the person verifier was fitted on ``verifier-train`` and
+``paper-robot`` (dev) and never chosen on these."""
+
 RowStatus = Literal["ok", "failed"]
 """A scenario row's ``status`` in ``suite.json``."""
 
@@ -127,6 +131,12 @@ SUITES: dict[str, Suite] = {
             "test",
             f"report here, never tune: 'lab' family seeds {TEST_SEEDS.start}-{TEST_SEEDS.stop - 1}",
             _family("lab", TEST_SEEDS),
+        ),
+        Suite(
+            "robots",
+            "report here, never tune: robot arms and moving boxes in other layouts than the "
+            "dev scenarios (" + ", ".join(ROBOT_SCENARIOS) + ")",
+            tuple(SuiteScenario(n, builtin=n) for n in ROBOT_SCENARIOS),
         ),
     )
 }

@@ -47,12 +47,13 @@ BASE = [0.90, 0.72, 0.85, 0.60, 0.95, 0.80, 0.70, 0.88]
 
 
 def test_suites() -> None:
-    assert list(SUITES) == ["dev", "test"]
-    dev, test = get_suite("dev"), get_suite("test")
+    assert list(SUITES) == ["dev", "test", "robots"]
+    dev, test, robots = get_suite("dev"), get_suite("test"), get_suite("robots")
     assert {s.name for s in dev.scenarios}.isdisjoint(s.name for s in test.scenarios)
+    assert {s.name for s in dev.scenarios}.isdisjoint(s.name for s in robots.scenarios)
     assert "paper-five-targets" in {s.name for s in dev.scenarios}
     assert all(s.family == "lab" and s.seed >= 1000 for s in test.scenarios)
-    with pytest.raises(UserInputError, match="no suite named 'tst'; suites: dev, test"):
+    with pytest.raises(UserInputError, match="no suite named 'tst'; suites: dev, test, robots"):
         get_suite("tst")
 
 

@@ -19,7 +19,7 @@ from numpy.typing import ArrayLike, NDArray
 from mhbench.camera import Camera
 from mhbench.errors import UserInputError
 
-__all__ = ["BoxModel", "FloorGrid", "GridProjection", "project_grid"]
+__all__ = ["BoxModel", "FloorGrid", "GridProjection", "project_boxes", "project_grid"]
 
 
 @dataclass(frozen=True)
@@ -170,10 +170,17 @@ def project_grid(
     there. ``min_in_view``: smallest share of the box rectangle that must be
     inside the image for the cell to count as visible in that camera.
     """
+    return project_boxes(box.vertices(grid.centres), cameras, min_in_view)
+
+
+def project_boxes(
+    vertices: NDArray[np.float64], cameras: Sequence[Camera], min_in_view: float = 0.5
+) -> GridProjection:
+    """`project_grid` for any boxes: the corners (n, 8, 3) of n boxes, metres (`BoxModel.vertices`)."""
     if not 0.0 <= min_in_view <= 1.0:
         raise UserInputError(f"floor grid: min_in_view must be in [0, 1], got {min_in_view!r}")
-    n = len(grid)
-    verts = box.vertices(grid.centres).reshape(-1, 3)
+    n = len(vertices)
+    verts = np.asarray(vertices, dtype=np.float64).reshape(-1, 3)
     rects = np.zeros((n, len(cameras), 4), dtype=np.int32)
     in_view = np.zeros((n, len(cameras)))
     for c, cam in enumerate(cameras):

@@ -225,24 +225,16 @@ class LightingClassifier:
 
     def save(self, path: str | os.PathLike[str]) -> None:
         """Write the model JSON to ``path`` atomically."""
-        from mhbench.dataset.atomic import atomic_write_bytes
+        from mhbench.files import write_json_file
 
-        text = json.dumps(self.to_json(), indent=1, allow_nan=False) + "\n"
-        atomic_write_bytes(Path(path), text.encode("utf-8"))
+        write_json_file(path, self.to_json())
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> LightingClassifier:
         """Read a model JSON file written by :meth:`save`."""
-        p = Path(path)
-        try:
-            text = p.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise UserInputError(f"{p}: no such lighting model file") from None
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as e:
-            raise UserInputError(f"{p}:{e.lineno}:{e.colno}: not valid JSON: {e.msg}") from None
-        return cls.from_json(data, str(p))
+        from mhbench.files import read_json_file
+
+        return cls.from_json(read_json_file(path, "lighting model"), str(Path(path)))
 
     @classmethod
     def default(cls) -> LightingClassifier:

@@ -44,6 +44,7 @@ __all__ = [
     "OcclusionParams",
     "ReferenceConfig",
     "TrackParams",
+    "VerifierParams",
     "filled",
     "resolve",
 ]
@@ -378,6 +379,41 @@ class BackgroundParams:
             raise _fail("background__max_foreground", "in (0, 1]", share)
 
 
+@dataclass(frozen=True)
+class VerifierParams:
+    """Person verification (not in the paper; `verifier`).
+
+    ``model``: ``"default"`` (the model shipped, ``data/person_verifier.json``),
+    the path of a model ``mhbench train-verifier`` wrote, or ``"off"``
+    (*preset*); ``threshold``: a point is a person while its decision is above
+    this; ``track_rate``: the rate of the running mean of a target's decisions;
+    ``min_looks``: a target whose running mean is at or below ``threshold`` after
+    this many verified frames goes; ``memory_s``: a newcomer found not to be a
+    person leaves its box's pixels explained in the scans for this long, seconds.
+    """
+
+    model: str | None = None
+    threshold: float = 0.0
+    track_rate: float = 0.2
+    min_looks: int = 5
+    memory_s: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.model is not None and not (isinstance(self.model, str) and self.model):
+            raise _fail("verifier__model", '"default", "off" or a model path', self.model)
+        if not _number(self.threshold):
+            raise _fail("verifier__threshold", "a number", self.threshold)
+        if not (_number(self.track_rate) and 0.0 < self.track_rate <= 1.0):
+            raise _fail("verifier__track_rate", "in (0, 1]", self.track_rate)
+        _int_at_least_1("verifier__min_looks", self.min_looks)
+        _at_least_0("verifier__memory_s", self.memory_s)
+
+    @property
+    def on(self) -> bool:
+        """Whether a model is used (a resolved group: ``model`` is not None)."""
+        return filled(self.model, "verifier__model") != "off"
+
+
 GROUPS: dict[str, type] = {
     "box": BoxParams,
     "filter": FilterParams,
@@ -390,6 +426,7 @@ GROUPS: dict[str, type] = {
     "appearance": AppearanceParams,
     "lighting": LightingParams,
     "background": BackgroundParams,
+    "verifier": VerifierParams,
     "fg": ForegroundParams,
 }
 """Group key -> its dataclass, in the order of Fig. 1 (the foreground test last)."""
@@ -410,6 +447,7 @@ class ReferenceConfig:
     appearance: AppearanceParams
     lighting: LightingParams
     background: BackgroundParams
+    verifier: VerifierParams
     fg: ForegroundParams
 
 

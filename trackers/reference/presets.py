@@ -55,6 +55,7 @@ PRESETS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
                 "cues__histogram_parts": 1,  # §3: one 2D colour histogram per region
                 "occlusion__region": "obb",  # Eq. 3: the oriented bounding box of the projection
                 "fusion__form": "sum",  # Eq. 9 as printed
+                "verifier__model": "off",  # the paper's future work
             }
         ),
         "extended": MappingProxyType(
@@ -70,6 +71,7 @@ PRESETS: Mapping[str, Mapping[str, Any]] = MappingProxyType(
                 "cues__histogram_parts": 2,
                 "occlusion__region": "hull",
                 "fusion__form": "product",
+                "verifier__model": "default",
             }
         ),
     }

@@ -68,6 +68,7 @@ from .params import (
     OcclusionParams,
     ReferenceConfig,
     TrackParams,
+    VerifierParams,
     filled,
     resolve,
 )
@@ -82,7 +83,7 @@ __all__ = ["DEFAULT_TRACKER_RULES", "ReferenceTracker"]
 _BOX, _FILTER, _DETECTION, _TRACKS = BoxParams(), FilterParams(), DetectionParams(), TrackParams()
 _CUES, _OCCLUSION, _LIKELIHOOD = CueParams(), OcclusionParams(), LikelihoodParams()
 _FUSION, _APPEARANCE, _LIGHTING = FusionParams(), AppearanceParams(), LightingParams()
-_BACKGROUND, _FG = BackgroundParams(), ForegroundParams()
+_BACKGROUND, _VERIFIER, _FG = BackgroundParams(), VerifierParams(), ForegroundParams()
 
 # the flat parameters of before the groups, for the "now called" hint of unknown names
 _SAME_NAME = {
@@ -144,8 +145,9 @@ class ReferenceTracker(Tracker):
     (`DetectionParams`), ``tracks`` (`TrackParams`), ``cues`` (`CueParams`),
     ``occlusion`` (`OcclusionParams`), ``likelihood`` (`LikelihoodParams`),
     ``fusion`` (`FusionParams`), ``appearance`` (`AppearanceParams`),
-    ``lighting`` (`LightingParams`), ``background`` (`BackgroundParams`) and
-    ``fg`` (`common.background.ForegroundParams`).
+    ``lighting`` (`LightingParams`), ``background`` (`BackgroundParams`),
+    ``verifier`` (`VerifierParams`, not in the paper) and ``fg``
+    (`common.background.ForegroundParams`).
 
     ``ReferenceTracker.from_params(fg__chroma=0.1)`` builds one from nested keys.
     """
@@ -169,6 +171,7 @@ class ReferenceTracker(Tracker):
         appearance: AppearanceParams = _APPEARANCE,
         lighting: LightingParams = _LIGHTING,
         background: BackgroundParams = _BACKGROUND,
+        verifier: VerifierParams = _VERIFIER,
         fg: ForegroundParams = _FG,
     ) -> None:
         self.preset = preset
@@ -185,6 +188,7 @@ class ReferenceTracker(Tracker):
         self.appearance = appearance
         self.lighting = lighting
         self.background = background
+        self.verifier = verifier
         self.fg = fg
 
     # ---- set-up
@@ -212,6 +216,9 @@ class ReferenceTracker(Tracker):
         self.size_ = np.array([cfg.box.width_m, cfg.box.depth_m, cfg.box.height_m])
         self.scan_ = self._detection_scan(scene, cfg)
         self.keep_out_ = cfg.tracks.keep_out_zones()
+        self.verifier_ = self._person_verifier(cfg.verifier)
+        self.not_persons_ = np.zeros((0, 3))  # x, y, time last found not a person
+        self.time_ = 0.0
         self._paper_modules(cfg)
         bank = particle_filter.ParticleBank(
             self.particles,
@@ -308,6 +315,17 @@ class ReferenceTracker(Tracker):
         return any(self.rules_.rules[f"{c}/{f}"][1] > 0 for c in colour for f in ("good", "bad"))
 
     @staticmethod
+    def _person_verifier(params: VerifierParams) -> Any:
+        """The person verifier of ``verifier__model`` (`verifier.PersonVerifier`), or None."""
+        if not params.on:
+            return None
+        from .verifier import PersonVerifier
+
+        if params.model == "default":
+            return PersonVerifier.default()
+        return PersonVerifier.load(str(params.model))
+
+    @staticmethod
     def _classifier(lighting: LightingParams) -> Any:
         """The §4.1-4.2 lighting classifier of ``lighting__model``, or None."""
         if lighting.model is None:
@@ -348,8 +366,9 @@ class ReferenceTracker(Tracker):
             self.light_.rebuild(images, regions)
             clock.tick("background_update")
         if det is not None:  # else the targets keep their support until the scan resumes
-            self._manage_tracks(det, estimate, matches, masks, fg.usable, regions, cues)
+            self._manage_tracks(det, estimate, matches, masks, fg.usable, regions, cues, images)
             clock.tick("detection")
+        self.time_ += self.dt_
         return self._report()
 
     def _images(self, frame: MultiViewFrame) -> list[np.ndarray]:
@@ -416,7 +435,7 @@ class ReferenceTracker(Tracker):
             if usable.all()
             else [np.full_like(m, not u) for m, u in zip(masks, usable, strict=True)]
         )
-        det = self.scan_(masks, excluded)
+        det = self.scan_(masks, self._with_not_persons(excluded))
         clock.tick("detection")
         return det
 
@@ -609,6 +628,60 @@ class ReferenceTracker(Tracker):
             for lab, img in zip(occ.labels, images, strict=True)
         ]
 
+    # ---- person verification (not in the paper: `verifier`)
+
+    def _not_person_boxes(self) -> list[np.ndarray] | None:
+        """Per camera the (H, W) bool union of the boxes of the points found not to be
+        persons within ``verifier__memory_s`` (the scan's explaining box), or None."""
+        if self.verifier_ is None or not len(self.not_persons_):
+            return None
+        from .verifier import box_masks
+
+        d = self.config_.detection
+        size = d.box_m * d.explain_scale
+        box = (size, size, self.config_.box.height_m)
+        return box_masks(self.cameras_, self.not_persons_[:, :2], box)
+
+    def _with_not_persons(self, excluded: list[np.ndarray] | None) -> list[np.ndarray] | None:
+        """``excluded`` (per camera (H, W), or None) with `_not_person_boxes` explained too."""
+        boxes = self._not_person_boxes()
+        if boxes is None:
+            return excluded
+        if excluded is None:
+            return [b.astype(np.uint8) for b in boxes]
+        return [(e != 0) | b for e, b in zip(excluded, boxes, strict=True)]
+
+    def _verify_tracks(
+        self, estimate: np.ndarray, masks: list[np.ndarray], images: list[np.ndarray]
+    ) -> np.ndarray:
+        """Each target's decision at its estimate into its running mean; (T,) bool, the
+        targets judged not persons (``verifier__min_looks`` looks, mean <= threshold)."""
+        tracks, v = self.tracks_, self.config_.verifier
+        if self.verifier_ is None or not len(tracks):
+            return np.zeros(len(tracks), dtype=bool)
+        said = self.verifier_(self.cameras_, masks, images, estimate[:, :2])
+        first = tracks.looks == 0
+        tracks.person = np.where(
+            first, said, (1 - v.track_rate) * tracks.person + v.track_rate * said
+        )
+        tracks.looks += 1
+        return (tracks.looks >= v.min_looks) & (tracks.person <= v.threshold)
+
+    def _verified(
+        self, free: np.ndarray, masks: list[np.ndarray], images: list[np.ndarray]
+    ) -> np.ndarray:
+        """The newcomers ``free`` (k, 2) the verifier takes for persons; the others are
+        remembered for ``verifier__memory_s`` (their boxes explained in the scans)."""
+        v = self.config_.verifier
+        keep = self.not_persons_[:, 2] > self.time_ - v.memory_s
+        self.not_persons_ = self.not_persons_[keep]
+        if self.verifier_ is None or not len(free):
+            return free
+        person = self.verifier_(self.cameras_, masks, images, free) > v.threshold
+        found = np.column_stack([free[~person], np.full((~person).sum(), self.time_)])
+        self.not_persons_ = np.concatenate([self.not_persons_, found])
+        return free[person]
+
     # ---- track management
 
     def _manage_tracks(
@@ -620,25 +693,36 @@ class ReferenceTracker(Tracker):
         usable: np.ndarray,
         regions: Regions,
         cues: list[Any],
+        images: list[np.ndarray],
     ) -> None:
-        """Support, re-detection (§4.4), drops (``tracks__max_misses``, duplicates) and
-        births (§3.1.2) after a frame of the scan ``det``."""
+        """Support, re-detection (§4.4), drops (``tracks__max_misses``, duplicates, targets
+        the verifier finds not to be persons) and births (§3.1.2, of verified newcomers)
+        after a frame of the scan ``det``."""
         cfg, tracks = self.config_, self.tracks_
         support(tracks, matches, det)
         if cfg.fusion.lost_redetect:
             redetect(tracks, matches, det.xy, cfg.box.height_m, self.rng_)
         drop = tracks.misses > cfg.tracks.max_misses
         drop |= duplicates(estimate, matches, cfg.tracks.duplicate_m)
+        drop |= self._verify_tracks(estimate, masks, images)
         for k in sorted(np.flatnonzero(drop).tolist(), reverse=True):
             tracks.remove(k, self.rng_)
         free = self._newcomers(np.delete(det.xy, matches[:, 1], axis=0), masks, usable, regions)
-        self._births(free, cues)
+        self._births(self._verified(free, masks, images), cues)
 
     def _newcomers(
         self, free: np.ndarray, masks: list[np.ndarray], usable: np.ndarray, regions: Regions
     ) -> np.ndarray:
         """`births.newcomers` of the detections ``free`` (k, 2) no filter took."""
         estimate = self.tracks_.bank.estimate() if len(self.tracks_) else np.zeros((0, 6))
+        boxes = self._not_person_boxes()
+        if boxes is not None:  # the birth scan leaves them out too
+            targets = regions
+
+            def regions(margin_m: float, ahead_s: float = 0.0) -> list[np.ndarray]:
+                taken = targets(margin_m, ahead_s)
+                return [t | b for t, b in zip(taken, boxes, strict=True)]
+
         return newcomers(
             free,
             estimate,

@@ -27,7 +27,9 @@ class TrackTable:
     ``misses`` (T,) int, frames without a supporting detection; ``blind``
     (T,) int, frames with the scan suspended (§4.3) since the last matched
     detection; ``score`` (T,) float, the last matched detection's score;
-    ``lost`` (T,) bool, both cues unusable this frame (§4.4). ``bank``: the
+    ``lost`` (T,) bool, both cues unusable this frame (§4.4); ``person`` (T,)
+    float, the running mean of the person verifier's decisions, and ``looks``
+    (T,) int, how many it has (`verifier`). ``bank``: the
     filters, one per row (``bank.ids``); ``smoother``: the output smoothing
     (Eq. 10), which forgets a removed target.
     """
@@ -42,8 +44,10 @@ class TrackTable:
     blind: np.ndarray = field(init=False)
     score: np.ndarray = field(init=False)
     lost: np.ndarray = field(init=False)
+    person: np.ndarray = field(init=False)
+    looks: np.ndarray = field(init=False)
 
-    _COLUMNS = ("reference", "valid", "misses", "blind", "score", "lost")
+    _COLUMNS = ("reference", "valid", "misses", "blind", "score", "lost", "person", "looks")
 
     def __post_init__(self) -> None:
         self.reference = np.zeros((0, self.n_cameras, self.length))
@@ -52,6 +56,8 @@ class TrackTable:
         self.blind = np.zeros(0, dtype=np.int64)
         self.score = np.zeros(0)
         self.lost = np.zeros(0, dtype=bool)
+        self.person = np.zeros(0)
+        self.looks = np.zeros(0, dtype=np.int64)
 
     def __len__(self) -> int:
         return len(self.bank.ids)
@@ -72,6 +78,8 @@ class TrackTable:
             "blind": np.zeros(1, dtype=np.int64),
             "score": np.zeros(1),
             "lost": np.zeros(1, dtype=bool),
+            "person": np.zeros(1),
+            "looks": np.zeros(1, dtype=np.int64),
         }
         for name in self._COLUMNS:
             setattr(self, name, np.concatenate([getattr(self, name), new[name]]))
