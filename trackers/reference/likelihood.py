@@ -170,7 +170,7 @@ class MotionIntegral:
             fine = cv2.resize((mask != 0).astype(np.float32), (w, h), interpolation=cv2.INTER_AREA)
             # (the weights stacked per channel: 5x faster than broadcasting a trailing axis)
             weighted, weight = shrink(flow * np.stack([fine, fine], axis=-1)), shrink(fine)
-        layers = np.dstack([weighted, weight])
+        layers = cv2.merge([weighted, weight])  # np.dstack's values, 0.03 against 0.15 ms
         table = cv2.integral(layers, sdepth=cv2.CV_64F)  # (h'+1, w'+1, 3)
         self.shape = layers.shape[:2]
         self.scale = scale
@@ -250,13 +250,38 @@ def colour_distances(
                 continue
             q = reference[t, m].reshape(k, -1) * k  # each part's own normalised histogram
             support = np.flatnonzero(q.max(axis=0) > 0.0)
-            ih = IntegralHistogram(image, tuple(windows[t].tolist()), support)
-            sums = ih.range_sums(ranges[t]).reshape(n, k, -1)
+            sums = _range_counts(image, windows[t], ranges[t], support).reshape(n, k, -1)
             total = sums[..., -1]
             # Σ sqrt(q*_k p_k) with p_k = counts / total, without normalising each histogram
             coef = np.einsum("nkb,kb->nk", np.sqrt(sums[..., :-1]), np.sqrt(q[:, support]))
             coef /= np.sqrt(np.where(total > 0.0, total, 1.0))
             out[t, :, m] = np.sqrt(np.clip(1.0 - coef.mean(axis=-1), 0.0, 1.0))
+    return out
+
+
+_DIRECT_RANGES = 8
+"""Up to this many cell ranges `_range_counts` counts directly (a tracker's trace: one
+hypothesis per target, 2 bands), in ~0.06 against ~0.25 ms for an integral histogram."""
+
+
+def _range_counts(
+    image: BinnedImage, window: np.ndarray, ranges: np.ndarray, bins: np.ndarray
+) -> np.ndarray:
+    """Counts (R, K + 1) float64 of the ``bins`` (K,) in cell ranges (R, 4) within
+    ``window`` (4,), then of every counted cell: `IntegralHistogram.range_sums`, or for a
+    few ranges the same integers counted cell by cell."""
+    if len(ranges) > _DIRECT_RANGES:
+        return IntegralHistogram(image, tuple(window.tolist()), bins).range_sums(ranges)
+    n_bins = image.config.n_bins
+    r0, c0, r1, c1 = window.tolist()
+    inside = image.bins[r0:r1, c0:c1]  # as the integral sees it: cells outside do not count
+    out = np.zeros((len(ranges), len(bins) + 1))
+    for i, (a0, b0, a1, b1) in enumerate(np.asarray(ranges).tolist()):
+        a0, b0 = min(max(a0 - r0, 0), r1 - r0), min(max(b0 - c0, 0), c1 - c0)
+        a1, b1 = max(min(a1 - r0, r1 - r0), a0), max(min(b1 - c0, c1 - c0), b0)
+        counts = np.bincount(inside[a0:a1, b0:b1].ravel(), minlength=256)
+        out[i, :-1] = counts[bins]
+        out[i, -1] = counts[:n_bins].sum()
     return out
 
 
