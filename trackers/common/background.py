@@ -262,17 +262,22 @@ def _reach(p: ForegroundParams) -> int:
 
 
 def _changed_rects(
-    image: np.ndarray, previous: np.ndarray, reach: int, tile: int = _TILE_PX
+    image: np.ndarray,
+    previous: np.ndarray,
+    reach: int,
+    tile: int = _TILE_PX,
+    diff: np.ndarray | None = None,
 ) -> list[tuple[int, int, int, int]]:
     """Rectangles ``(x0, y0, x1, y1)`` holding every pixel of an (H, W, 3) image within
     ``reach`` px of one that differs from ``previous``: the `_TILE_PX` squares with a
     changed pixel, grown by enough squares to cover ``reach``, as the bounding boxes of
-    their 8-connected groups (clipped to the image; they may overlap)."""
+    their 8-connected groups (clipped to the image; they may overlap). ``diff``: scratch
+    (H, W, 3) uint8 for the differences."""
     import cv2
 
     H, W = image.shape[:2]
     th, tw = -(-H // tile), -(-W // tile)
-    diff = cv2.absdiff(image, previous).reshape(H, W * 3)
+    diff = cv2.absdiff(image, previous, dst=diff).reshape(H, W * 3)
     if th * tile != H:
         diff = np.concatenate([diff, np.zeros((th * tile - H, W * 3), np.uint8)])
     rows = diff.reshape(th, tile, W * 3).max(axis=1)  # in two steps: 7x faster than one
@@ -303,6 +308,7 @@ class _Incremental:
 
     def __init__(self, image: np.ndarray, ref: _Reference, mask: np.ndarray) -> None:
         self.image, self.ref, self.mask = image.copy(), ref, mask.copy()
+        self.diff = np.empty_like(image)  # scratch, reused (fresh, its page faults cost)
 
     def fits(self, image: np.ndarray, ref: _Reference) -> bool:
         return ref is self.ref and image.shape == self.image.shape
@@ -312,7 +318,7 @@ class _Incremental:
         H, W = image.shape[:2]
         r = _reach(p)
         mask = self.mask
-        for x0, y0, x1, y1 in _changed_rects(image, self.image, r):
+        for x0, y0, x1, y1 in _changed_rects(image, self.image, r, diff=self.diff):
             X0, Y0, X1, Y1 = max(x0 - r, 0), max(y0 - r, 0), min(x1 + r, W), min(y1 + r, H)
             part = _compare(
                 image[Y0:Y1, X0:X1], self.ref.crop(Y0, Y1, X0, X1), p, ws.view(Y1 - Y0, X1 - X0)

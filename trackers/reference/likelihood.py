@@ -57,6 +57,7 @@ from numpy.typing import ArrayLike
 
 from mhbench.camera import Camera
 from mhbench.errors import MhbenchError, UserInputError
+from mhbench.trackers.common.scratch import scratch
 
 from .appearance import (
     BinnedImage,
@@ -167,7 +168,9 @@ class MotionIntegral:
         if mask is None:
             weighted, weight = shrink(flow), np.ones((size[1], size[0]), dtype=np.float32)
         else:
-            fine = cv2.resize((mask != 0).astype(np.float32), (w, h), interpolation=cv2.INTER_AREA)
+            share = scratch("motion mask", mask.shape, np.float32)  # fresh: page faults
+            np.not_equal(mask, 0, out=share, casting="unsafe")
+            fine = cv2.resize(share, (w, h), interpolation=cv2.INTER_AREA)
             # (the weights stacked per channel: 5x faster than broadcasting a trailing axis)
             weighted, weight = shrink(flow * np.stack([fine, fine], axis=-1)), shrink(fine)
         layers = cv2.merge([weighted, weight])  # np.dstack's values, 0.03 against 0.15 ms

@@ -21,6 +21,7 @@ from typing import Literal
 import numpy as np
 
 from mhbench.errors import UserInputError
+from mhbench.trackers.common.scratch import scratch
 
 __all__ = [
     "FLOW_METHODS",
@@ -63,9 +64,10 @@ def to_gray(bgr: np.ndarray, scale: float = 1.0) -> np.ndarray:
     import cv2
 
     _check_image(bgr, "to_gray")
-    gray = cv2.cvtColor(bgr, cv2.COLOR_BGR2GRAY)
     if scale == 1.0:
-        return gray
+        return cv2.cvtColor(bgr, cv2.COLOR_BGR2GRAY)
+    # the full-size grey is a temporary: a scratch plane (fresh, its page faults cost)
+    gray = cv2.cvtColor(bgr, cv2.COLOR_BGR2GRAY, dst=scratch("to_gray", bgr.shape[:2], np.uint8))
     h, w = gray.shape
     size = (max(1, round(w * scale)), max(1, round(h * scale)))
     return cv2.resize(gray, size, interpolation=cv2.INTER_AREA)
