@@ -171,3 +171,35 @@ def test_a_verifier_frame_step_is_the_same_for_the_same_seed(tmp_path):
     a = run(_with(_model(+0.5), tmp_path), scene, frames)
     b = run(_with(_model(+0.5), tmp_path), scene, frames)
     assert a == b
+
+
+def test_hog_puts_an_edge_in_its_orientation_bin():
+    from mhbench.trackers.reference.verifier import hog
+
+    window = np.zeros((64, 32), dtype=np.uint8)
+    window[:, 16:] = 200  # a vertical edge: horizontal gradients, 0 degrees
+    d = hog(window[None])[0].reshape(7, 3, 4, 9)
+    assert d.shape == (7, 3, 4, 9) and np.isfinite(d).all()
+    energy = d.sum(axis=(0, 1, 2))
+    assert energy.argmax() == 0 and energy[1:].sum() < 1e-6 * energy[0]
+    # L2-Hys: every block has unit norm (or is empty), no entry above the clip once renormed
+    norms = np.linalg.norm(d.reshape(21, 36), axis=1)
+    assert np.all((np.abs(norms - 1) < 1e-3) | (norms == 0))
+    flat = np.zeros((64, 32), dtype=np.uint8)
+    flat[32:] = 200  # a horizontal edge: vertical gradients, 90 degrees
+    turned = hog(flat[None])[0].reshape(7, 3, 4, 9).sum(axis=(0, 1, 2))
+    assert turned.argmax() == 4 and turned.sum() - turned[4] < 1e-6 * turned[4]
+
+
+def test_a_camera_where_another_persons_box_covers_the_point_does_not_judge():
+    from mhbench.trackers.reference.verifier import usable_cameras
+
+    spec, cams = FeatureSpec(), cameras()
+    alone = usable_cameras(spec, cams, np.array([[0.0, 0.0]]))
+    assert alone.all()
+    # someone 1.1 m nearer camera 0 (at (-3, -3)) covers the point's box there and in
+    # camera 2 (at (3, 3)), behind on the same diagonal, not in camera 1
+    crowded = usable_cameras(spec, cams, np.array([[0.0, 0.0]]), np.array([[-0.8, -0.8]]))
+    assert crowded.tolist() == [[False, True, False]]
+    # a point never hides itself: others within self_m are the same person
+    assert usable_cameras(spec, cams, np.array([[0.0, 0.0]]), np.array([[0.1, 0.0]])).all()

@@ -388,8 +388,8 @@ class VerifierParams:
     (*preset*); ``threshold``: a point is a person while its decision is above
     this; ``track_rate``: the rate of the running mean of a target's decisions;
     ``min_looks``: a target whose running mean is at or below ``threshold`` after
-    this many verified frames goes; ``memory_s``: a newcomer found not to be a
-    person leaves its box's pixels explained in the scans for this long, seconds.
+    this many verified frames goes; ``memory_s``: a newcomer found not to be a person leaves its
+    box's pixels explained in the scans for this long, seconds.
     """
 
     model: str | None = None

@@ -654,17 +654,21 @@ class ReferenceTracker(Tracker):
     def _verify_tracks(
         self, estimate: np.ndarray, masks: list[np.ndarray], images: list[np.ndarray]
     ) -> np.ndarray:
-        """Each target's decision at its estimate into its running mean; (T,) bool, the
-        targets judged not persons (``verifier__min_looks`` looks, mean <= threshold)."""
+        """Each target's decision at its estimate, judged in the cameras where no other
+        target's box overlaps its own (`verifier.usable_cameras`), into its running mean;
+        (T,) bool, the targets judged not persons (``verifier__min_looks`` looks, mean
+        <= threshold)."""
         tracks, v = self.tracks_, self.config_.verifier
         if self.verifier_ is None or not len(tracks):
             return np.zeros(len(tracks), dtype=bool)
-        said = self.verifier_(self.cameras_, masks, images, estimate[:, :2])
-        first = tracks.looks == 0
-        tracks.person = np.where(
-            first, said, (1 - v.track_rate) * tracks.person + v.track_rate * said
-        )
-        tracks.looks += 1
+        xy = estimate[:, :2]
+        said = self.verifier_(self.cameras_, masks, images, xy, others=xy)
+        alone = np.flatnonzero(np.isfinite(said))  # some camera could judge
+        said = said[alone]
+        first = tracks.looks[alone] == 0
+        mean = (1 - v.track_rate) * tracks.person[alone] + v.track_rate * said
+        tracks.person[alone] = np.where(first, said, mean)
+        tracks.looks[alone] += 1
         return (tracks.looks >= v.min_looks) & (tracks.person <= v.threshold)
 
     def _verified(
@@ -677,7 +681,9 @@ class ReferenceTracker(Tracker):
         self.not_persons_ = self.not_persons_[keep]
         if self.verifier_ is None or not len(free):
             return free
-        person = self.verifier_(self.cameras_, masks, images, free) > v.threshold
+        targets = self.tracks_.bank.estimate()[:, :2] if len(self.tracks_) else None
+        said = self.verifier_(self.cameras_, masks, images, free, others=targets)
+        person = ~(said <= v.threshold)  # no camera could judge (NaN): as without a verifier
         found = np.column_stack([free[~person], np.full((~person).sum(), self.time_)])
         self.not_persons_ = np.concatenate([self.not_persons_, found])
         return free[person]

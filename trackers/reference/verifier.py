@@ -20,7 +20,7 @@ masks the scan used and the camera images. Three feature kinds
   fills every slice up to the head and nothing above; a robot's base fills the
   lowest ones, its arm a thin part of the upper ones; a trolley stops at its
   handle height.
-- ``hog``: the image's gradients (HOG, Dalal and Triggs 2005, scikit-image's ``hog``)
+- ``hog``: the image's gradients (HOG, Dalal and Triggs 2005, `hog`)
   of the grey crop of the box in each camera, averaged over the cameras that
   see it.
 - ``silhouette``: the same HOG of the foreground mask's crop (the outline,
@@ -52,6 +52,8 @@ __all__ = [
     "PersonVerifier",
     "box_masks",
     "features",
+    "hog",
+    "usable_cameras",
 ]
 
 FEATURE_KINDS = ("shape", "hog", "silhouette", "shape+hog")
@@ -138,17 +140,47 @@ def _hog_size(size: tuple[int, int]) -> int:
     return (w // 8 - 1) * (h // 8 - 1) * 4 * 9
 
 
-def _hog(plane: np.ndarray) -> np.ndarray:
-    """The HOG of Dalal and Triggs (8 px cells, 2 x 2 cell blocks, 9 orientations, L2-Hys)
-    of an (h, w) uint8 window, flat: scikit-image's ``hog`` (OpenCV 5 has no
-    ``HOGDescriptor``; 0.8 ms a 32 x 64 window here). Needs ``mhbench[hog]``."""
-    try:
-        from skimage.feature import hog
-    except ImportError:
-        raise UserInputError(
-            "person verifier: HOG features need scikit-image (pip install 'mhbench[hog]')"
-        ) from None
-    return hog(plane, 9, (8, 8), (2, 2), block_norm="L2-Hys", feature_vector=True)
+def hog(windows: np.ndarray, cell: int = 8, bins: int = 9) -> np.ndarray:
+    """(n, D) HOG descriptors of Dalal and Triggs of (n, h, w) grey windows: centred
+    gradients, ``bins`` unsigned orientations over 0-180 degrees weighed by the gradient
+    magnitude (each pixel to its nearest bin and cell, without their trilinear
+    interpolation), ``cell`` px cells, 2 x 2 cell blocks at a one-cell stride, L2-Hys
+    normalised (clipped at 0.2), concatenated.
+
+    Hand-written because OpenCV 5 has no ``HOGDescriptor``, and scikit-image's ``hog``
+    (a new dependency) took 0.8 ms a 32 x 64 window here; this one is numpy over every
+    window of a frame at once.
+    """
+    import cv2
+
+    g = np.asarray(windows, dtype=np.float32)
+    n, h, w = g.shape
+    flat = g.reshape(n * h, w)  # the windows one above the other: one OpenCV call each
+    gx = cv2.Sobel(flat, cv2.CV_32F, 1, 0, ksize=1, borderType=cv2.BORDER_CONSTANT)
+    gy = cv2.Sobel(flat, cv2.CV_32F, 0, 1, ksize=1, borderType=cv2.BORDER_CONSTANT)
+    gx, gy = gx.reshape(n, h, w), gy.reshape(n, h, w)
+    gx[:, :, [0, -1]] = 0.0  # no gradient across a window's border
+    gy[:, [0, -1], :] = 0.0
+    magnitude, angle = cv2.cartToPolar(
+        gx.reshape(n * h, w), gy.reshape(n * h, w), angleInDegrees=True
+    )
+    b = (angle * (bins / 180.0)).astype(np.int32) % bins  # 0-360 degrees: unsigned bins
+    cy, cx = h // cell, w // cell
+    rows = np.minimum(np.arange(h) // cell, cy - 1)[:, None]
+    cols = np.minimum(np.arange(w) // cell, cx - 1)[None, :]
+    first = (rows * cx + cols) * bins  # (h, w) each pixel's cell's first bin
+    index = (first[None] + np.arange(n, dtype=np.int32)[:, None, None] * (cy * cx * bins)).ravel()
+    index += b.ravel()
+    flat_cells = np.bincount(index, weights=magnitude.ravel(), minlength=n * cy * cx * bins)
+    cells = flat_cells.reshape(n, cy, cx, bins)
+    blocks = np.concatenate(
+        [cells[:, i : cy - 1 + i, j : cx - 1 + j] for i in (0, 1) for j in (0, 1)], axis=-1
+    )  # (n, cy - 1, cx - 1, 4 * bins)
+    eps = 1e-3
+    blocks = blocks / np.sqrt((blocks**2).sum(axis=-1, keepdims=True) + eps**2)
+    blocks = np.minimum(blocks, 0.2)
+    blocks = blocks / np.sqrt((blocks**2).sum(axis=-1, keepdims=True) + eps**2)
+    return blocks.reshape(n, -1)
 
 
 def _points(xy: np.ndarray) -> Any:
@@ -174,11 +206,50 @@ def box_masks(
     return out
 
 
+def usable_cameras(
+    spec: FeatureSpec,
+    cameras: Sequence[Camera],
+    xy: np.ndarray,
+    others: np.ndarray | None = None,
+    self_m: float = 0.5,
+    max_overlap: float = 0.1,
+) -> np.ndarray:
+    """(k, C) bool: the cameras that judge each floor point ``xy`` (k, 2): those that see
+    its box (the narrowest of ``widths_m``, ``slices_m`` high: at least ``min_in_view``
+    of its rectangle in the image) and in which no more than ``max_overlap`` of that
+    rectangle is covered by the box of one of the people at ``others`` (m, 2), floor
+    points farther than ``self_m`` from the point, metres: where two people's boxes
+    overlap, each one's slices hold the other's pixels too."""
+    from mhbench.trackers.common import BoxModel
+    from mhbench.trackers.common.floor_grid import project_boxes
+
+    xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    others = np.zeros((0, 2)) if others is None else np.asarray(others, np.float64).reshape(-1, 2)
+    w = min(spec.widths_m)
+    box = BoxModel(w, w, spec.slices_m[-1])
+    proj = project_boxes(box.vertices(np.concatenate([xy, others])), cameras, 0.0)
+    usable = proj.in_view[: len(xy)] >= spec.min_in_view
+    if len(others) and len(xy):
+        r = proj.rects.astype(np.int64)
+        a, b = r[: len(xy), None], r[None, len(xy) :]  # (k, 1, C, 4), (1, m, C, 4)
+        iw = np.clip(np.minimum(a[..., 2], b[..., 2]) - np.maximum(a[..., 0], b[..., 0]), 0, None)
+        ih = np.clip(np.minimum(a[..., 3], b[..., 3]) - np.maximum(a[..., 1], b[..., 1]), 0, None)
+        area = np.maximum((a[..., 2] - a[..., 0]) * (a[..., 3] - a[..., 1]), 1)
+        covered = iw * ih > max_overlap * area  # (k, m, C)
+        apart = np.hypot(*(xy[:, None, :] - others[None, :, :]).transpose(2, 0, 1)) > self_m
+        usable &= ~(covered & apart[..., None]).any(axis=1)
+    return usable
+
+
 def _shape_features(
-    spec: FeatureSpec, cameras: Sequence[Camera], masks: Sequence[np.ndarray], xy: np.ndarray
+    spec: FeatureSpec,
+    cameras: Sequence[Camera],
+    masks: Sequence[np.ndarray],
+    xy: np.ndarray,
+    seen: np.ndarray,
 ) -> np.ndarray:
     """(k, 3 * widths * slices): mean, least and largest foreground share of each slice
-    over the cameras that see the point's box (0 where none does)."""
+    over the cameras ``seen`` (k, C) bool (0 where none is)."""
     import cv2
 
     from mhbench.trackers.common import BoxModel
@@ -188,16 +259,14 @@ def _shape_features(
     k, C = len(xy), len(cameras)
     if not k:
         return np.zeros((0, 3 * len(spec.widths_m) * (len(edges) - 1)))
-    widest = max(spec.widths_m)
-    boxes = [BoxModel(widest, widest, edges[-1])] + [
+    boxes = [
         BoxModel(w, w, hi - lo, lift_m=lo)
         for w in spec.widths_m
         for lo, hi in itertools.pairwise(edges)
     ]
     verts = np.concatenate([b.vertices(xy) for b in boxes])  # one projection for all
     proj = project_boxes(verts, cameras, 0.0)
-    seen = proj.in_view[:k] >= spec.min_in_view  # (k, C): the whole box in view
-    r = proj.rects[k:].astype(np.int64).reshape(-1, k, C, 4)  # (F0, k, C, 4)
+    r = proj.rects.astype(np.int64).reshape(-1, k, C, 4)  # (F0, k, C, 4)
     shares = np.zeros(r.shape[:3])
     for c, m in enumerate(masks):
         S = cv2.integral((np.asarray(m) != 0).astype(np.uint8))
@@ -219,9 +288,10 @@ def _hog_features(
     cameras: Sequence[Camera],
     planes: Sequence[np.ndarray],
     xy: np.ndarray,
+    seen: np.ndarray,
 ) -> np.ndarray:
     """(k, D): the HOG of each point's box crop of the (H, W) uint8 ``planes`` (grey images
-    or masks), averaged over the cameras that see the box (0 where none does)."""
+    or masks), averaged over the cameras ``seen`` (k, C) bool (0 where none is)."""
     import cv2
 
     from mhbench.trackers.common import BoxModel, project_grid
@@ -230,16 +300,18 @@ def _hog_features(
     w_m, h_m = spec.crop_m
     proj = project_grid(points, BoxModel(w_m, w_m, h_m), cameras, 0.0)
     out = np.zeros((len(points), _hog_size(spec.crop_px)), dtype=np.float64)
-    for p in range(len(points)):
-        descs = [
-            _hog(cv2.resize(plane[y0:y1, x0:x1], spec.crop_px, interpolation=cv2.INTER_AREA))
-            for plane, (x0, y0, x1, y1), share in zip(
-                planes, proj.rects[p].tolist(), proj.in_view[p], strict=True
-            )
-            if share >= spec.min_in_view and x1 - x0 >= 4 and y1 - y0 >= 4
-        ]
-        if descs:
-            out[p] = np.mean(descs, axis=0)
+    crops, owner = [], []
+    for p, c in zip(*np.nonzero(seen), strict=True):
+        x0, y0, x1, y1 = proj.rects[p, c].tolist()
+        if x1 - x0 >= 4 and y1 - y0 >= 4:
+            crop = planes[c][y0:y1, x0:x1]
+            crops.append(cv2.resize(crop, spec.crop_px, interpolation=cv2.INTER_AREA))
+            owner.append(p)
+    if crops:
+        descs = hog(np.stack(crops))
+        counts = np.bincount(owner, minlength=len(points))
+        np.add.at(out, owner, descs)
+        out /= np.maximum(counts, 1)[:, None]
     return out
 
 
@@ -249,15 +321,18 @@ def features(
     masks: Sequence[np.ndarray],
     images: Sequence[np.ndarray],
     xy: np.ndarray,
+    usable: np.ndarray | None = None,
 ) -> np.ndarray:
     """(k, F) float64 features of the floor points ``xy`` (k, 2), metres, from one frame's
-    foreground ``masks`` and BGR ``images`` (one (H, W) / (H, W, 3) per camera)."""
+    foreground ``masks`` and BGR ``images`` (one (H, W) / (H, W, 3) per camera), over the
+    cameras ``usable`` (k, C) bool (default: `usable_cameras` with nobody else)."""
     import cv2
 
     xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    seen = usable_cameras(spec, cameras, xy) if usable is None else np.asarray(usable, bool)
     parts = []
     if spec.uses_shape:
-        parts.append(_shape_features(spec, cameras, masks, xy))
+        parts.append(_shape_features(spec, cameras, masks, xy, seen))
     source = spec.hog_source
     if source is not None and len(xy):
         planes = (
@@ -265,7 +340,7 @@ def features(
             if source == "image"
             else [((np.asarray(m) != 0) * 255).astype(np.uint8) for m in masks]
         )
-        parts.append(_hog_features(spec, cameras, planes, xy))
+        parts.append(_hog_features(spec, cameras, planes, xy, seen))
     elif source is not None:
         parts.append(np.zeros((0, spec.size - (parts[0].shape[1] if parts else 0))))
     return np.concatenate(parts, axis=1)
@@ -304,11 +379,16 @@ class PersonVerifier:
         masks: Sequence[np.ndarray],
         images: Sequence[np.ndarray],
         xy: np.ndarray,
+        others: np.ndarray | None = None,
     ) -> np.ndarray:
-        """(k,) decisions at the floor points ``xy`` (k, 2) of one frame (see `features`)."""
+        """(k,) decisions at the floor points ``xy`` (k, 2) of one frame, with the people
+        at ``others`` (m, 2) in the way (`usable_cameras`, `features`); NaN where no
+        camera can judge."""
         if not len(xy):
             return np.zeros(0)
-        return self.decision(features(self.spec, cameras, masks, images, xy))
+        usable = usable_cameras(self.spec, cameras, xy, others)
+        said = self.decision(features(self.spec, cameras, masks, images, xy, usable))
+        return np.where(usable.any(axis=1), said, np.nan)
 
     def to_json(self) -> dict[str, Any]:
         """The model as plain JSON data (floats exact; read with :meth:`from_json`)."""

@@ -3,7 +3,10 @@
 `collect_samples` runs the reference tracker without a verifier over a
 dataset and, in every frame the detection scan runs, takes the floor points
 a verifier would be asked about: the scan's detections and the targets'
-positions. Each is labelled from the ground truth by what stands there
+positions, with the true floor points of the people, the robot arms' bases
+and the moving boxes then (`object_points`; source ``truth``), each judged in the cameras where no target's box overlaps its own
+(`verifier.usable_cameras`, as the tracker judges; a point no camera can
+judge is left out). Each is labelled from the ground truth by what stands there
 (`label_points`): ``person`` within ``PERSON_M`` of a ground-truth human,
 ``robot`` near a robot arm's base or under its reach, ``moving box`` near a
 moving box, ``furniture`` near a static box or a piece of furniture, else
@@ -30,7 +33,7 @@ import numpy as np
 
 from mhbench.errors import UserInputError
 
-from .verifier import FeatureSpec, PersonVerifier, features
+from .verifier import FeatureSpec, PersonVerifier, features, usable_cameras
 
 __all__ = [
     "KINDS",
@@ -57,7 +60,7 @@ class Samples:
 
     ``features``: per `FeatureSpec` kind, (n, F) float64; ``kind``: (n,) object
     names (:data:`KINDS`); ``frame``: (n,) int64; ``source``: (n,) ``"detection"``
-    or ``"track"``; ``dataset``: (n,) dataset names.
+    , ``"track"`` or ``"truth"``; ``dataset``: (n,) dataset names.
     """
 
     features: dict[str, np.ndarray]
@@ -96,6 +99,15 @@ def _interp_xy(keys: Sequence[Any], t: float) -> np.ndarray:
     """A moving box's floor position (2,) at ``t`` seconds (linear, held at the ends)."""
     times = [k.time_s for k in keys]
     return np.array([np.interp(t, times, [k.position[i] for k in keys]) for i in (0, 1)])
+
+
+def object_points(scenario: Any, t: float) -> np.ndarray:
+    """(n, 2) floor points of the robot arms' bases and the moving boxes at ``t`` seconds."""
+    out = [
+        np.asarray(o.position[:2], np.float64) for o in scenario.occluders if o.type == "robot_arm"
+    ]
+    out += [_interp_xy(o.path, t) for o in scenario.occluders if o.type == "moving_box"]
+    return np.array(out).reshape(-1, 2)
 
 
 def label_points(scenario: Any, people: np.ndarray, t: float, xy: np.ndarray) -> np.ndarray:
@@ -184,15 +196,20 @@ def collect_samples(
         track_xy = (
             tracker.tracks_.bank.estimate()[:, :2] if len(tracker.tracks_) else np.zeros((0, 2))
         )
-        xy = np.concatenate([det_xy, track_xy])
+        people = by_frame.get(frame.index, np.zeros((0, 2)))
+        things = object_points(scenario, frame.time)
+        xy = np.concatenate([det_xy, track_xy, people, things])
         source = ["detection"] * len(det_xy) + ["track"] * len(track_xy)
-        kind = label_points(scenario, by_frame.get(frame.index, np.zeros((0, 2))), frame.time, xy)
-        keep = kind != ""
+        source += ["truth"] * (len(people) + len(things))
+        kind = label_points(scenario, people, frame.time, xy)
+        # judged as the tracker judges: in the cameras no target is in the way of, where some
+        usable = [usable_cameras(s, tracker.cameras_, xy, track_xy) for s in specs]
+        keep = (kind != "") & np.all([u.any(axis=1) for u in usable], axis=0)
         if not keep.any():
             continue
         images = [frame.images[n] for n in tracker.camera_names_]
-        for s in specs:
-            feats[s.kind].append(features(s, tracker.cameras_, masks, images, xy[keep]))
+        for s, u in zip(specs, usable, strict=True):
+            feats[s.kind].append(features(s, tracker.cameras_, masks, images, xy[keep], u[keep]))
         rows["kind"] += kind[keep].tolist()
         rows["frame"] += [frame.index] * int(keep.sum())
         rows["source"] += [src for src, k in zip(source, keep, strict=True) if k]
