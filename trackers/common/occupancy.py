@@ -61,6 +61,8 @@ def _binary(mask: np.ndarray, size: tuple[int, int], what: str) -> np.ndarray:
     mask = np.asarray(mask)
     if mask.dtype == np.uint8 and mask.ndim == 2:  # one OpenCV pass: 0.03 against 0.3 ms
         binary = cv2.threshold(mask, 0, 1, cv2.THRESH_BINARY)[1]
+    elif mask.dtype == np.bool_:  # (the birth scan's excluded regions) a copy of the bytes
+        binary = mask.view(np.uint8).copy()
     else:
         binary = (mask != 0).astype(np.uint8)
     if binary.shape != (height, width):
@@ -162,6 +164,8 @@ class OccupancyCounts:
         projection: GridProjection,
         excluded: Sequence[np.ndarray] | None = None,
     ) -> None:
+        import cv2
+
         n_cells, n_cams, _ = projection.rects.shape
         for what, given in (("masks", masks), ("excluded masks", excluded)):
             if given is not None and len(given) != n_cams:
@@ -184,7 +188,7 @@ class OccupancyCounts:
             out = _binary(excluded[c], projection.image_sizes[c], f"excluded mask {c}")
             self._done.append(out)
             self.free_px[:, c] -= _sums(out, corners)
-            self.fg_px[:, c] = _sums(fg & (1 - out), corners)
+            self.fg_px[:, c] = _sums(cv2.subtract(fg, out), corners)  # 0/1: fg & (1 - out)
 
     def explain(self, camera: int, rect: Sequence[int]) -> None:
         """Mark pixels ``[y0:y1, x0:x1]`` of ``camera`` as explained (``rect``: x0, y0, x1, y1)."""

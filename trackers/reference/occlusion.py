@@ -31,7 +31,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -198,29 +198,48 @@ def _row_spans(polys: Sequence[np.ndarray], h: int) -> tuple[np.ndarray, np.ndar
     return np.where(crosses, x, np.inf).min(axis=2), np.where(crosses, x, -np.inf).max(axis=2)
 
 
-def _paint(polys: Sequence[np.ndarray], seen: Sequence[int], shape: tuple[int, int]) -> Any:
-    """Label map (h, w) int16 of the targets ``seen`` (far to near) with polygons ``polys``
-    (in cell units): `raster_convex` painted far to near, the nearer over the farther, each
-    target only over its bounding box of cells (a person covers ~2% of the grid); and each
-    target's covered cells (N,). 0.5 against 1.6 ms for 5 targets in 4 cameras."""
+def _spans_by_camera(
+    polys: Sequence[Sequence[np.ndarray]], rows: Sequence[int]
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """`_row_spans` of every camera's polygons (a list per camera) on its grid of ``rows``
+    rows, in one call per row count."""
+    out = [(np.zeros((0, h)), np.zeros((0, h))) for h in rows]
+    for h in set(rows):
+        cams = [m for m, n in enumerate(rows) if n == h and len(polys[m])]
+        if not cams:
+            continue
+        left, right = _row_spans([p for m in cams for p in polys[m]], h)
+        ends = np.cumsum([len(polys[m]) for m in cams])[:-1]
+        for m, a, b in zip(cams, np.split(left, ends), np.split(right, ends), strict=True):
+            out[m] = (a, b)
+    return out
+
+
+def _paint(
+    left: np.ndarray, right: np.ndarray, seen: Sequence[int], shape: tuple[int, int]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Label map (h, w) int16 of the targets ``seen`` (far to near) whose regions span
+    ``left`` to ``right`` (N, h) on each row (`_row_spans`), and each one's covered cells
+    (N,): `raster_convex` painted far to near, the nearer over the farther, but each
+    target only over its bounding box of cells (a person covers ~2% of the grid): with
+    `_spans_by_camera`, the test of 5 targets in the render's 4 cameras takes 2.1 against
+    2.7-2.8 ms CPU painting whole coverages."""
     h, w = shape
     label = np.full((h, w), -1, dtype=np.int16)
     covered = np.zeros(len(seen), dtype=np.int64)
-    if not len(seen):
-        return label, covered
+    hit = left <= right  # (N, h): the row crosses the region
+    first, last = np.argmax(hit, axis=1), h - np.argmax(hit[:, ::-1], axis=1)
+    with np.errstate(invalid="ignore"):  # rows that miss: inf, -inf
+        c0 = np.maximum(np.floor(np.where(hit, left, np.inf).min(axis=1, initial=np.inf)), 0)
+        c1 = np.minimum(np.ceil(np.where(hit, right, -np.inf).max(axis=1, initial=-np.inf)) + 1, w)
     cols = np.arange(w, dtype=np.float64)
-    for j, (i, left, right) in enumerate(zip(seen, *_row_spans(polys, h), strict=True)):
-        rows = np.flatnonzero(left <= right)
-        if not len(rows):
+    boxes = zip(seen, hit.any(axis=1), first, last, c0, c1, strict=True)
+    for j, (i, any_row, r0, r1, a, b) in enumerate(boxes):
+        if not any_row or a >= b:
             continue
-        r0, r1 = int(rows[0]), int(rows[-1]) + 1
-        c0 = max(0, int(np.floor(left[r0:r1].min())))
-        c1 = min(w, int(np.ceil(right[r0:r1].max())) + 1)
-        if c0 >= c1:
-            continue
-        box = cols[c0:c1]
-        cells = (box >= left[r0:r1, None]) & (box <= right[r0:r1, None])
-        label[r0:r1, c0:c1][cells] = i
+        box = cols[int(a) : int(b)]
+        cells = (box >= left[j, r0:r1, None]) & (box <= right[j, r0:r1, None])
+        label[r0:r1, int(a) : int(b)][cells] = i
         covered[j] = np.count_nonzero(cells)
     return label, covered
 
@@ -261,20 +280,22 @@ def occlusion_test(
     in_frame = np.zeros((n, n_cams))
     distance = np.stack([np.linalg.norm(c - cam.center, axis=1) for cam in cameras], axis=1)
     order = np.argsort(-distance.T, axis=1, kind="stable")
-    labels = []
     s = config.scale
+    shapes = [(max(1, round(cam.height * s)), max(1, round(cam.width * s))) for cam in cameras]
+    seen, cells = [], []
     for m, cam in enumerate(cameras):
-        h, w = max(1, round(cam.height * s)), max(1, round(cam.width * s))
-        seen = [i for i in order[m] if np.all(np.isfinite(uv[m, i]))]  # far to near
-        polys = [_region_polygon(uv[m, i], config.region) for i in seen]
-        for i, poly in zip(seen, polys, strict=True):
+        seen.append([i for i in order[m] if np.all(np.isfinite(uv[m, i]))])  # far to near
+        polys = [_region_polygon(uv[m, i], config.region) for i in seen[m]]
+        for i, poly in zip(seen[m], polys, strict=True):
             in_frame[i, m] = _in_frame_fraction(poly, cam.width, cam.height)
         # full-resolution pixel u is label cell (u + 0.5) * s - 0.5
-        cells = [(p.astype(np.float64) + 0.5) * s - 0.5 for p in polys]
-        label, full_px = _paint(cells, seen, (h, w))
-        if seen:
-            counts = np.bincount(label.ravel() + 1, minlength=n + 1)[1:][seen]
-            visible[seen, m] = np.where(full_px > 0, counts / np.maximum(full_px, 1), 0.0)
+        cells.append([(p.astype(np.float64) + 0.5) * s - 0.5 for p in polys])
+    labels = []
+    for m, spans in enumerate(_spans_by_camera(cells, [h for h, _ in shapes])):
+        label, full_px = _paint(*spans, seen[m], shapes[m])
+        if seen[m]:
+            counts = np.bincount(label.ravel() + 1, minlength=n + 1)[1:][seen[m]]
+            visible[seen[m], m] = np.where(full_px > 0, counts / np.maximum(full_px, 1), 0.0)
         labels.append(label)
     return OcclusionResult(
         visible_fraction=visible,
