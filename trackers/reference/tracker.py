@@ -674,8 +674,10 @@ class ReferenceTracker(Tracker):
     def _verified(
         self, free: np.ndarray, masks: list[np.ndarray], images: list[np.ndarray]
     ) -> np.ndarray:
-        """The newcomers ``free`` (k, 2) the verifier takes for persons; the others are
-        remembered for ``verifier__memory_s`` (their boxes explained in the scans)."""
+        """The newcomers ``free`` (k, 2) the verifier takes for persons; those it does not
+        are remembered for ``verifier__memory_s`` (their boxes explained in the scans);
+        one no camera can judge (each has another target's box over its own) waits: it
+        is no candidate this frame."""
         v = self.config_.verifier
         keep = self.not_persons_[:, 2] > self.time_ - v.memory_s
         self.not_persons_ = self.not_persons_[keep]
@@ -683,10 +685,10 @@ class ReferenceTracker(Tracker):
             return free
         targets = self.tracks_.bank.estimate()[:, :2] if len(self.tracks_) else None
         said = self.verifier_(self.cameras_, masks, images, free, others=targets)
-        person = ~(said <= v.threshold)  # no camera could judge (NaN): as without a verifier
-        found = np.column_stack([free[~person], np.full((~person).sum(), self.time_)])
+        rejected = said <= v.threshold  # NaN (no camera could judge): waits, unremembered
+        found = np.column_stack([free[rejected], np.full(rejected.sum(), self.time_)])
         self.not_persons_ = np.concatenate([self.not_persons_, found])
-        return free[person]
+        return free[said > v.threshold]
 
     # ---- track management
 
