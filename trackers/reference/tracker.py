@@ -366,8 +366,9 @@ class ReferenceTracker(Tracker):
             self.light_.rebuild(images, regions)
             clock.tick("background_update")
         if det is not None:  # else the targets keep their support until the scan resumes
-            self._manage_tracks(det, estimate, matches, masks, fg.usable, regions, cues, images)
-            clock.tick("detection")
+            self._manage_tracks(
+                det, estimate, matches, masks, fg.usable, regions, cues, images, clock
+            )
         self.time_ += self.dt_
         return self._report()
 
@@ -702,21 +703,28 @@ class ReferenceTracker(Tracker):
         regions: Regions,
         cues: list[Any],
         images: list[np.ndarray],
+        clock: _Clock,
     ) -> None:
         """Support, re-detection (§4.4), drops (``tracks__max_misses``, duplicates, targets
         the verifier finds not to be persons) and births (§3.1.2, of verified newcomers)
-        after a frame of the scan ``det``."""
+        after a frame of the scan ``det``; the verifier's time goes to ``verifier``."""
         cfg, tracks = self.config_, self.tracks_
         support(tracks, matches, det)
         if cfg.fusion.lost_redetect:
             redetect(tracks, matches, det.xy, cfg.box.height_m, self.rng_)
         drop = tracks.misses > cfg.tracks.max_misses
         drop |= duplicates(estimate, matches, cfg.tracks.duplicate_m)
+        clock.tick("detection")
         drop |= self._verify_tracks(estimate, masks, images)
+        clock.tick("verifier")
         for k in sorted(np.flatnonzero(drop).tolist(), reverse=True):
             tracks.remove(k, self.rng_)
         free = self._newcomers(np.delete(det.xy, matches[:, 1], axis=0), masks, usable, regions)
-        self._births(self._verified(free, masks, images), cues)
+        clock.tick("detection")
+        free = self._verified(free, masks, images)
+        clock.tick("verifier")
+        self._births(free, cues)
+        clock.tick("detection")
 
     def _newcomers(
         self, free: np.ndarray, masks: list[np.ndarray], usable: np.ndarray, regions: Regions
