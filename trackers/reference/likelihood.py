@@ -168,11 +168,15 @@ class MotionIntegral:
         if mask is None:
             weighted, weight = shrink(flow), np.ones((size[1], size[0]), dtype=np.float32)
         else:
-            share = scratch("motion mask", mask.shape, np.float32)  # fresh: page faults
+            # the temporaries in scratch arrays (fresh ones cost page faults)
+            share = scratch("motion mask", mask.shape, np.float32)
             np.not_equal(mask, 0, out=share, casting="unsafe")
-            fine = cv2.resize(share, (w, h), interpolation=cv2.INTER_AREA)
+            fine = scratch("motion share", (h, w), np.float32)
+            cv2.resize(share, (w, h), dst=fine, interpolation=cv2.INTER_AREA)
             # (the weights stacked per channel: 5x faster than broadcasting a trailing axis)
-            weighted, weight = shrink(flow * np.stack([fine, fine], axis=-1)), shrink(fine)
+            both = np.stack([fine, fine], axis=-1, out=scratch("motion 2", (h, w, 2), np.float32))
+            product = np.multiply(flow, both, out=scratch("motion product", (h, w, 2), np.float32))
+            weighted, weight = shrink(product), shrink(fine)
         layers = cv2.merge([weighted, weight])  # np.dstack's values, 0.03 against 0.15 ms
         table = cv2.integral(layers, sdepth=cv2.CV_64F)  # (h'+1, w'+1, 3)
         self.shape = layers.shape[:2]
