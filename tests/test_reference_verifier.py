@@ -127,7 +127,23 @@ def test_births_consult_the_verifier(tmp_path):
     assert run(_with(_model(+1.0), tmp_path), scene, frames) == off  # a person everywhere
     rejecting = _with(_model(-1.0), tmp_path)
     assert not any(run(rejecting, scene, frames))  # nobody is born
-    assert len(rejecting.not_persons_)  # the point found not a person is remembered
+    assert not len(rejecting.not_persons_)  # verifier__memory_s is 0: nothing is remembered
+
+
+def test_a_point_rejected_n_init_frames_in_a_row_is_explained_in_the_scans(tmp_path):
+    scene, frames, _ = walking_scene(12)
+    tracker = _with(_model(-1.0), tmp_path, verifier__memory_s=1.0)
+    tracker.reset(scene)
+    for f in frames[:2]:
+        tracker.step(f)
+    assert not len(tracker.not_persons_)  # rejected twice: not yet confirmed
+    tracker.step(frames[2])
+    assert len(tracker.not_persons_) == 1  # the third time it is remembered
+    boxes = tracker._not_person_boxes()
+    assert boxes is not None and all(b.any() for b in boxes)
+    for f in frames[3:]:
+        tracker.step(f)
+    assert len(tracker.not_persons_) >= 1
 
 
 def test_a_target_found_not_a_person_goes_after_min_looks(tmp_path):

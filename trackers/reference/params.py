@@ -388,15 +388,17 @@ class VerifierParams:
     (*preset*); ``threshold``: a point is a person while its decision is above
     this; ``track_rate``: the rate of the running mean of a target's decisions;
     ``min_looks``: a target whose running mean is at or below ``threshold`` after
-    this many verified frames goes; ``memory_s``: a newcomer found not to be a person leaves its
-    box's pixels explained in the scans for this long, seconds.
+    this many verified frames goes; ``memory_s``: a point found not to be a person
+    ``tracks__n_init`` frames in a row leaves its box's pixels explained in both
+    scans for this long, seconds (0: off, the default: measured, it costs births at
+    the views' edges and gains nothing on the robot scenarios; docs/reference-tracker.md).
     """
 
     model: str | None = None
     threshold: float = 0.0
     track_rate: float = 0.2
     min_looks: int = 5
-    memory_s: float = 1.0
+    memory_s: float = 0.0
 
     def __post_init__(self) -> None:
         if self.model is not None and not (isinstance(self.model, str) and self.model):

@@ -218,6 +218,7 @@ class ReferenceTracker(Tracker):
         self.keep_out_ = cfg.tracks.keep_out_zones()
         self.verifier_ = self._person_verifier(cfg.verifier)
         self.not_persons_ = np.zeros((0, 3))  # x, y, time last found not a person
+        self.rejections_ = Births(cfg.tracks.n_init, cfg.tracks.gate_m)  # not yet confirmed
         self.time_ = 0.0
         self._paper_modules(cfg)
         bank = particle_filter.ParticleBank(
@@ -634,14 +635,15 @@ class ReferenceTracker(Tracker):
     def _not_person_boxes(self) -> list[np.ndarray] | None:
         """Per camera the (H, W) bool union of the boxes of the points found not to be
         persons within ``verifier__memory_s`` (the scan's explaining box), or None."""
-        if self.verifier_ is None or not len(self.not_persons_):
+        recent = self.not_persons_[:, 2] > self.time_ - self.config_.verifier.memory_s
+        if self.verifier_ is None or not recent.any():
             return None
         from .verifier import box_masks
 
         d = self.config_.detection
         size = d.box_m * d.explain_scale
         box = (size, size, self.config_.box.height_m)
-        return box_masks(self.cameras_, self.not_persons_[:, :2], box)
+        return box_masks(self.cameras_, self.not_persons_[recent, :2], box)
 
     def _with_not_persons(self, excluded: list[np.ndarray] | None) -> list[np.ndarray] | None:
         """``excluded`` (per camera (H, W), or None) with `_not_person_boxes` explained too."""
@@ -675,10 +677,13 @@ class ReferenceTracker(Tracker):
     def _verified(
         self, free: np.ndarray, masks: list[np.ndarray], images: list[np.ndarray]
     ) -> np.ndarray:
-        """The newcomers ``free`` (k, 2) the verifier takes for persons; those it does not
-        are remembered for ``verifier__memory_s`` (their boxes explained in the scans);
-        one no camera can judge (each has another target's box over its own) waits: it
-        is no candidate this frame."""
+        """The newcomers ``free`` (k, 2) the verifier takes for persons. A point it rejects
+        ``tracks__n_init`` frames in a row (followed as births are, `births.Births`) is
+        remembered for ``verifier__memory_s``: its box is explained in both scans, so it
+        neither makes detections nor ghosts with others (a person entering at the edge
+        of the views is sometimes rejected once or twice, a machine every frame). A
+        newcomer no camera can judge (each has another target's box over its own)
+        waits: it is no candidate this frame."""
         v = self.config_.verifier
         keep = self.not_persons_[:, 2] > self.time_ - v.memory_s
         self.not_persons_ = self.not_persons_[keep]
@@ -686,9 +691,11 @@ class ReferenceTracker(Tracker):
             return free
         targets = self.tracks_.bank.estimate()[:, :2] if len(self.tracks_) else None
         said = self.verifier_(self.cameras_, masks, images, free, others=targets)
-        rejected = said <= v.threshold  # NaN (no camera could judge): waits, unremembered
-        found = np.column_stack([free[rejected], np.full(rejected.sum(), self.time_)])
-        self.not_persons_ = np.concatenate([self.not_persons_, found])
+        if v.memory_s > 0:
+            rejected = said <= v.threshold  # NaN (no camera could judge): not rejected
+            confirmed = self.rejections_.update(free[rejected])
+            found = np.column_stack([confirmed, np.full(len(confirmed), self.time_)])
+            self.not_persons_ = np.concatenate([self.not_persons_, found])
         return free[said > v.threshold]
 
     # ---- track management
