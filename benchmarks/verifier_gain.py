@@ -9,7 +9,8 @@ each ``--param`` for both), under the ``initial`` protocol, into
 ``OUT/on/`` and ``OUT/off/``; ``--extra NAME=k=v`` adds a configuration
 (repeatable, e.g. a keep-out zone for one dataset: ``--extra
 'keep_out@paper-robot=tracks__keep_out=[[[0,0.1],[2.7,0.1],[2.7,2.7],[0,2.7]]]'``;
-``NAME@DATASET`` runs only on that dataset). Printed: per dataset MOTA (FP /
+``NAME@DATASET`` runs only on that dataset; one NAME may be given for several
+datasets, each with its own value). Printed: per dataset MOTA (FP /
 FN / IDSW) of each configuration, then over the datasets the mean MOTA of
 ``on`` and ``off`` and the paired difference with a 95% percentile bootstrap
 interval (10,000 resamples of the datasets, ``scipy.stats.bootstrap``,
@@ -54,21 +55,22 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--extra", action="append", default=[])
     args = ap.parse_args(argv)
 
-    configs: dict[str, tuple[list[str], str | None]] = {
-        "on": (args.param, None),
-        "off": ([*args.param, "verifier__model=off"], None),
+    # configuration -> dataset name (None: every dataset) -> its parameters
+    configs: dict[str, dict[str | None, list[str]]] = {
+        "on": {None: args.param},
+        "off": {None: [*args.param, "verifier__model=off"]},
     }
     for extra in args.extra:
         name, param = extra.split("=", 1)
         name, _, only = name.partition("@")
-        configs[name] = ([*args.param, "verifier__model=off", param], only or None)
+        configs.setdefault(name, {})[only or None] = [*args.param, "verifier__model=off", param]
     rows: dict[str, dict[str, dict]] = {}
     for ds in args.datasets:
-        rows[ds.name] = {
-            name: _eval(ds, args.output / name, params)
-            for name, (params, only) in configs.items()
-            if only in (None, ds.name)
-        }
+        rows[ds.name] = {}
+        for name, by_dataset in configs.items():
+            params = by_dataset.get(ds.name, by_dataset.get(None))
+            if params is not None:
+                rows[ds.name][name] = _eval(ds, args.output / name / ds.name, params)
         print(f"ran {ds.name}", file=sys.stderr)
     names = list(configs)
     print("\n| dataset | " + " | ".join(names) + " |")
