@@ -63,9 +63,12 @@ PAPER_SCENARIOS = (
     "paper-robot",
 )
 
-ROBOT_SCENARIOS = ("robot-corner", "robot-long-arm", "box-trolley")
-"""Held-out machines in view: the person verifier was fitted on ``verifier-train`` and
-``paper-robot`` (dev) and never chosen on these."""
+MACHINE_SCENARIOS = ("robot-corner", "robot-long-arm", "box-trolley")
+"""Dev scenarios with machines in view: held out for the person verifier's first model,
+its training data since (docs/reference-tracker.md, "Person verification")."""
+ROBOT_SCENARIOS = ("robot-two-arms", "cart-crossing")
+"""Held-out machines in view: written before the verifier's second model was fitted, never
+tuned on."""
 
 RowStatus = Literal["ok", "failed"]
 """A scenario row's ``status`` in ``suite.json``."""
@@ -123,9 +126,10 @@ SUITES: dict[str, Suite] = {
     for s in (
         Suite(
             "dev",
-            "tune here: the paper's scenarios and 'lab' family seeds "
-            f"{DEV_SEEDS.start}-{DEV_SEEDS.stop - 1}",
-            tuple(SuiteScenario(n, builtin=n) for n in PAPER_SCENARIOS) + _family("lab", DEV_SEEDS),
+            "tune here: the paper's scenarios, three with machines in view and 'lab' family "
+            f"seeds {DEV_SEEDS.start}-{DEV_SEEDS.stop - 1}",
+            tuple(SuiteScenario(n, builtin=n) for n in (*PAPER_SCENARIOS, *MACHINE_SCENARIOS))
+            + _family("lab", DEV_SEEDS),
         ),
         Suite(
             "test",

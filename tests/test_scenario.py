@@ -40,9 +40,13 @@ PAPER = {
 DATASET_SHAPED = {"wildtrack-like": (7, 20), "multiviewx-like": (6, 40)}
 """Built-ins shaped like WILDTRACK and MultiviewX (issue 16): cameras, people."""
 
+MACHINES = {"verifier-train", "robot-corner", "robot-long-arm", "box-trolley"}
+MACHINES |= {"robot-two-arms", "cart-crossing"}
+"""Built-ins with machines in view, for the person verifier (issue 18)."""
+
 
 def test_builtins_are_the_papers_experiments_and_the_dataset_shapes() -> None:
-    assert set(builtin_names()) == PAPER | set(DATASET_SHAPED)
+    assert set(builtin_names()) == PAPER | set(DATASET_SHAPED) | MACHINES
 
 
 @pytest.mark.parametrize("name", sorted(DATASET_SHAPED))
@@ -68,7 +72,7 @@ def test_dataset_shaped_builtins(name: str) -> None:
         assert 0 <= u < 1920 and 0 <= v < 1080, (cam.name, u, v)
 
 
-@pytest.mark.parametrize("name", sorted(PAPER | set(DATASET_SHAPED)))
+@pytest.mark.parametrize("name", sorted(PAPER | set(DATASET_SHAPED) | MACHINES))
 def test_builtin_validates_and_round_trips(name: str, tmp_path: Path) -> None:
     loaded = load_scenario(builtin_path(name))
     s = loaded.scenario
@@ -83,9 +87,9 @@ def test_builtin_validates_and_round_trips(name: str, tmp_path: Path) -> None:
 
 
 def test_validate_command_accepts_every_builtin(capsys: pytest.CaptureFixture[str]) -> None:
-    assert main(["validate", *sorted(PAPER | set(DATASET_SHAPED))]) == 0
+    assert main(["validate", *sorted(PAPER | set(DATASET_SHAPED) | MACHINES)]) == 0
     out = capsys.readouterr().out
-    assert out.count("ok: ") == len(PAPER) + len(DATASET_SHAPED)
+    assert out.count("ok: ") == len(PAPER) + len(DATASET_SHAPED) + len(MACHINES)
     assert "ok: smoke: smoke (15 frames at 15 fps, 2 cameras, 2 humans)" in out
 
 

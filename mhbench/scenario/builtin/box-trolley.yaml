@@ -1,7 +1,8 @@
-# Held out (the `robots` suite): no arm, two moving boxes: a trolley pushed
-# across the lab and a tall mobile robot on a loop, among three people.
+# Dev: no arm, two moving boxes: a trolley pushed across the lab and a tall
+# mobile robot on a loop, among three people. Held out for the person
+# verifier's first model, its training data since (docs/reference-tracker.md).
 name: box-trolley
-description: A trolley and a tall mobile robot moving among three people (held out).
+description: A trolley and a tall mobile robot moving among three people (dev).
 extends: paper-lab
 seed: 63
 duration_s: 10

@@ -1,7 +1,8 @@
-# Held out (the `robots` suite): the paper's arm in another corner of the lab,
-# on another schedule, with three people; nothing was tuned on it.
+# Dev: the paper's arm in another corner of the lab, on another schedule, with
+# three people. Held out for the person verifier's first model, its training
+# data since (docs/reference-tracker.md, "Person verification").
 name: robot-corner
-description: The paper's robot arm in another corner, three people walking past it (held out).
+description: The paper's robot arm in another corner, three people walking past it (dev).
 extends: paper-lab
 seed: 61
 duration_s: 10

@@ -1,7 +1,8 @@
-# Held out (the `robots` suite): another robot, a taller grey base with a
-# longer two-link arm, near the south-east corner; nothing was tuned on it.
+# Dev: another robot, a taller grey base with a longer two-link arm, near the
+# south-east corner. Held out for the person verifier's first model, its
+# training data since (docs/reference-tracker.md, "Person verification").
 name: robot-long-arm
-description: A grey robot with a tall base and a long two-link arm beside two people (held out).
+description: A grey robot with a tall base and a long two-link arm beside two people (dev).
 extends: paper-lab
 seed: 62
 duration_s: 10
