@@ -44,7 +44,7 @@ from mhbench.trackers.reference.verifier_train import (
 )
 
 _BASE = ("shape", "hog", "silhouette")  # computed; shape+hog is their concatenation
-C_GRID = (0.01, 0.03, 0.1, 0.3, 1.0)
+C_GRID = (0.001, 0.003, 0.01, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0)
 TOLERANCE = 0.01
 """A candidate this close to the best balanced accuracy counts as as good."""
 

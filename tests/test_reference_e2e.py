@@ -56,8 +56,9 @@ def _birth_errors(dataset: Path, run: Path) -> list[float]:
 @pytest.mark.parametrize(
     ("preset", "min_mota"),
     # measured 0.633 (the filters leave their people once they stand still; new ids
-    # are born on them) and 0.933
-    [("paper", 0.5), ("extended", 0.9)],
+    # are born on them) and 0.900 (0.933 without the person verifier: at 160x120 one
+    # person is born two frames later)
+    [("paper", 0.5), ("extended", 0.85)],
 )
 def test_both_presets_track_the_two_people(dataset: Path, tmp_path: Path, preset, min_mota) -> None:
     facts, summary = _eval(dataset, tmp_path, f"preset={preset}")

@@ -219,7 +219,8 @@ def usable_cameras(
     of its rectangle in the image) and in which no more than ``max_overlap`` of that
     rectangle is covered by the box of one of the people at ``others`` (m, 2), floor
     points farther than ``self_m`` from the point, metres: where two people's boxes
-    overlap, each one's slices hold the other's pixels too."""
+    overlap, each one's slices hold the other's pixels too. A point no camera sees so
+    clear is judged in its least covered camera(s), if at most half covered."""
     from mhbench.trackers.common import BoxModel
     from mhbench.trackers.common.floor_grid import project_boxes
 
@@ -235,9 +236,13 @@ def usable_cameras(
         iw = np.clip(np.minimum(a[..., 2], b[..., 2]) - np.maximum(a[..., 0], b[..., 0]), 0, None)
         ih = np.clip(np.minimum(a[..., 3], b[..., 3]) - np.maximum(a[..., 1], b[..., 1]), 0, None)
         area = np.maximum((a[..., 2] - a[..., 0]) * (a[..., 3] - a[..., 1]), 1)
-        covered = iw * ih > max_overlap * area  # (k, m, C)
         apart = np.hypot(*(xy[:, None, :] - others[None, :, :]).transpose(2, 0, 1)) > self_m
-        usable &= ~(covered & apart[..., None]).any(axis=1)
+        share = np.where(apart[..., None], iw * ih / area, 0.0).max(axis=1)  # (k, C)
+        share = np.where(usable, share, np.inf)
+        # the cameras covered at most max_overlap; where none is, the least covered one(s)
+        # if no more than half: people who walk together are judged too
+        least = share.min(axis=1, keepdims=True)
+        usable &= share <= np.where(least <= 0.5, np.maximum(least, max_overlap), max_overlap)
     return usable
 
 
