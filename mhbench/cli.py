@@ -384,7 +384,9 @@ def eval_(
 
 @app.command()
 def suite(
-    name: Annotated[str, typer.Argument(help="Suite: dev (tune here), test or robots (report here).")],
+    name: Annotated[
+        str, typer.Argument(help="Suite: dev (tune here), test or robots (report here).")
+    ],
     output: Annotated[Path, typer.Option("-o", "--output", help="Suite folder (shared by runs).")],
     tracker: TrackerOption = None,
     param: ParamOption = None,

@@ -91,7 +91,7 @@ def _integral(mask: np.ndarray) -> NDArray[np.int32]:
     import cv2
 
     table = scratch("integral", (mask.shape[0] + 1, mask.shape[1] + 1), np.int32)
-    return cv2.integral(mask, sum=table)
+    return np.asarray(cv2.integral(mask, sum=table), dtype=np.int32)  # no copy: table
 
 
 def _sums(mask: np.ndarray, corners: np.ndarray) -> NDArray[np.int64]:
