@@ -219,3 +219,16 @@ def test_a_camera_where_another_persons_box_covers_the_point_does_not_judge():
     assert crowded.tolist() == [[False, True, False]]
     # a point never hides itself: others within self_m are the same person
     assert usable_cameras(spec, cams, np.array([[0.0, 0.0]]), np.array([[0.1, 0.0]])).all()
+
+
+def test_train_verifier_refuses_a_missing_dataset_and_a_bad_kind(tmp_path, capsys):
+    from mhbench.cli import main
+
+    model = tmp_path / "m.json"
+    assert main(["train-verifier", str(tmp_path / "nope"), "-o", str(model)]) == 2
+    err = capsys.readouterr().err
+    assert "nope" in err and "Traceback" not in err
+    args = ["train-verifier", str(tmp_path), "-o", str(model), "--features", "colour"]
+    assert main(args) == 2
+    assert "kind must be one of" in capsys.readouterr().err
+    assert not model.exists()
