@@ -108,8 +108,10 @@ def _choose_C(kind: str, s: Samples) -> float:
 
 
 def _ms_per_point(kind: str, root: Path, n_frames: int = 5) -> float:
-    """Milliseconds to compute ``kind``'s features at a point (the tracker's masks and
-    images of a few frames, 5 points a frame), median."""
+    """Milliseconds to compute ``kind``'s features at a point, median over a few frames of
+    the dataset's images with 5 random floor points each; the masks are a threshold of
+    the image (a stand-in for the tracker's: the cost depends on the crops' sizes, not on
+    what the masks hold)."""
     from mhbench.dataset import Dataset
     from mhbench.tracker import SceneInfo
     from mhbench.trackers.reference.verifier import features

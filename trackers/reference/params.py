@@ -390,8 +390,9 @@ class VerifierParams:
     ``min_looks``: a target whose running mean is at or below ``threshold`` after
     this many verified frames goes; ``memory_s``: a point found not to be a person
     ``tracks__n_init`` frames in a row leaves its box's pixels explained in both
-    scans for this long, seconds (0: off, the default: measured, it costs births at
-    the views' edges and gains nothing on the robot scenarios; docs/reference-tracker.md).
+    scans for this long, seconds (0: off, the default: measured on dev scenarios, it
+    costs births at the views' edges and gains nothing on the robot scenarios;
+    docs/reference-tracker.md).
     """
 
     model: str | None = None

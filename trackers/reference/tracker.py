@@ -218,8 +218,8 @@ class ReferenceTracker(Tracker):
         self.keep_out_ = cfg.tracks.keep_out_zones()
         self.verifier_ = self._person_verifier(cfg.verifier)
         self.not_persons_ = np.zeros((0, 3))  # x, y, time last found not a person
+        self.time_ = 0.0  # the current frame's time, seconds (set by step)
         self.rejections_ = Births(cfg.tracks.n_init, cfg.tracks.gate_m)  # not yet confirmed
-        self.time_ = 0.0
         self._paper_modules(cfg)
         bank = particle_filter.ParticleBank(
             self.particles,
@@ -340,6 +340,7 @@ class ReferenceTracker(Tracker):
     # ---- per frame: Fig. 1
 
     def step(self, frame: MultiViewFrame) -> list[TrackedTarget]:
+        self.time_ = frame.time  # seconds, for the verifier's memory
         images = self._images(frame)
         regions = partial(self._target_regions, images)
         self.module_seconds_ = {}
@@ -370,7 +371,6 @@ class ReferenceTracker(Tracker):
             self._manage_tracks(
                 det, estimate, matches, masks, fg.usable, regions, cues, images, clock
             )
-        self.time_ += self.dt_
         return self._report()
 
     def _images(self, frame: MultiViewFrame) -> list[np.ndarray]:

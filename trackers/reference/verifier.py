@@ -69,8 +69,9 @@ class FeatureSpec:
     the floor up, metres (``shape``); ``widths_m``: the square footprints the
     slices are taken in, metres; ``crop_m``: (width, height) of the box whose
     image crop HOG describes, metres; ``crop_px``: (width, height) the crop is
-    resized to (multiples of 8); ``min_in_view``: the share of the crop's
-    rectangle that must be in a camera's image for the camera to count.
+    resized to (multiples of 8); ``min_in_view``: the share of the point's box
+    rectangle (the narrowest width, ``slices_m`` high; `usable_cameras`) that must
+    be in a camera's image for the camera to count.
     """
 
     kind: str = "shape"
@@ -135,7 +136,7 @@ class FeatureSpec:
 
 
 def _hog_size(size: tuple[int, int]) -> int:
-    """Length of `_hog`'s descriptor of a (w, h) window."""
+    """Length of `hog`'s descriptor of a (w, h) window."""
     w, h = size
     return (w // 8 - 1) * (h // 8 - 1) * 4 * 9
 
@@ -183,10 +184,13 @@ def hog(windows: np.ndarray, cell: int = 8, bins: int = 9) -> np.ndarray:
     return blocks.reshape(n, -1)
 
 
-def _points(xy: np.ndarray) -> Any:
-    from mhbench.trackers.common import FloorGrid
+def _project(box_m: tuple[float, ...], xy: np.ndarray, cameras: Sequence[Camera]) -> Any:
+    """`floor_grid.project_boxes` of boxes (width, depth, height), metres, standing at the
+    floor points ``xy`` (k, 2)."""
+    from mhbench.trackers.common import BoxModel
+    from mhbench.trackers.common.floor_grid import project_boxes
 
-    return FloorGrid(centres=np.asarray(xy, dtype=np.float64).reshape(-1, 2), cell_m=0.1)
+    return project_boxes(BoxModel(*box_m).vertices(xy), cameras, 0.0)
 
 
 def box_masks(
@@ -194,9 +198,7 @@ def box_masks(
 ) -> list[np.ndarray]:
     """Per camera the (H, W) bool union of the bounding rectangles of boxes ``size_m``
     (width, depth, height), metres, standing at the floor points ``xy`` (k, 2)."""
-    from mhbench.trackers.common import BoxModel, project_grid
-
-    proj = project_grid(_points(xy), BoxModel(*size_m), cameras, 0.0)
+    proj = _project(size_m, xy, cameras)
     out = []
     for c, cam in enumerate(cameras):
         m = np.zeros((cam.height, cam.width), dtype=bool)
@@ -295,26 +297,29 @@ def _hog_features(
     xy: np.ndarray,
     seen: np.ndarray,
 ) -> np.ndarray:
-    """(k, D): the HOG of each point's box crop of the (H, W) uint8 ``planes`` (grey images
-    or masks), averaged over the cameras ``seen`` (k, C) bool (0 where none is)."""
+    """(k, D): the HOG of each point's box crop of ``planes`` (per camera a BGR image, made
+    grey crop by crop, or a mask, made 0/255), averaged over the cameras ``seen`` (k, C)
+    bool (0 where none is). Only the crops are converted: both are per-pixel, so the
+    crops are those of the whole converted planes."""
     import cv2
 
-    from mhbench.trackers.common import BoxModel, project_grid
-
-    points = _points(xy)
     w_m, h_m = spec.crop_m
-    proj = project_grid(points, BoxModel(w_m, w_m, h_m), cameras, 0.0)
-    out = np.zeros((len(points), _hog_size(spec.crop_px)), dtype=np.float64)
+    proj = _project((w_m, w_m, h_m), xy, cameras)
+    out = np.zeros((len(xy), _hog_size(spec.crop_px)), dtype=np.float64)
     crops, owner = [], []
     for p, c in zip(*np.nonzero(seen), strict=True):
         x0, y0, x1, y1 = proj.rects[p, c].tolist()
         if x1 - x0 >= 4 and y1 - y0 >= 4:
-            crop = planes[c][y0:y1, x0:x1]
+            crop = np.asarray(planes[c])[y0:y1, x0:x1]
+            if crop.ndim == 3:
+                crop = cv2.cvtColor(crop, cv2.COLOR_BGR2GRAY)
+            else:
+                crop = ((crop != 0) * 255).astype(np.uint8)
             crops.append(cv2.resize(crop, spec.crop_px, interpolation=cv2.INTER_AREA))
             owner.append(p)
     if crops:
         descs = hog(np.stack(crops))
-        counts = np.bincount(owner, minlength=len(points))
+        counts = np.bincount(owner, minlength=len(xy))
         np.add.at(out, owner, descs)
         out /= np.maximum(counts, 1)[:, None]
     return out
@@ -331,23 +336,14 @@ def features(
     """(k, F) float64 features of the floor points ``xy`` (k, 2), metres, from one frame's
     foreground ``masks`` and BGR ``images`` (one (H, W) / (H, W, 3) per camera), over the
     cameras ``usable`` (k, C) bool (default: `usable_cameras` with nobody else)."""
-    import cv2
-
     xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
     seen = usable_cameras(spec, cameras, xy) if usable is None else np.asarray(usable, bool)
     parts = []
     if spec.uses_shape:
         parts.append(_shape_features(spec, cameras, masks, xy, seen))
-    source = spec.hog_source
-    if source is not None and len(xy):
-        planes = (
-            [cv2.cvtColor(img, cv2.COLOR_BGR2GRAY) for img in images]
-            if source == "image"
-            else [((np.asarray(m) != 0) * 255).astype(np.uint8) for m in masks]
-        )
+    if spec.hog_source is not None:
+        planes = images if spec.hog_source == "image" else masks
         parts.append(_hog_features(spec, cameras, planes, xy, seen))
-    elif source is not None:
-        parts.append(np.zeros((0, spec.size - (parts[0].shape[1] if parts else 0))))
     return np.concatenate(parts, axis=1)
 
 

@@ -285,6 +285,13 @@ def format_score(score: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
+def _sources(datasets: Sequence[str | os.PathLike[str]]) -> list[dict[str, str]]:
+    """Each dataset's path and manifest sha256, for a model's provenance."""
+    from mhbench.dataset.truth import manifest_sha256
+
+    return [{"path": str(d), "manifest_sha256": manifest_sha256(d)} for d in datasets]
+
+
 def train_verifier(
     datasets: Sequence[str | os.PathLike[str]],
     output: str | os.PathLike[str],
@@ -298,12 +305,10 @@ def train_verifier(
     """``mhbench train-verifier``: collect the points of ``datasets``, fit, score on the
     ``test`` datasets, write the model JSON; returns the model and the training and
     held-out scores (`score_verifier`)."""
-    from mhbench.dataset.truth import manifest_sha256
-
     if not datasets:
         raise UserInputError("train-verifier: give at least one training dataset")
     train = Samples.concat([collect_samples(d, [spec], every=every) for d in datasets])
-    sources = [{"path": str(d), "manifest_sha256": manifest_sha256(d)} for d in datasets]
+    sources = _sources(datasets)
     counts = {k: int((train.kind == k).sum()) for k in KINDS}
     model = fit_person_verifier(
         train.features[spec.kind],
@@ -318,9 +323,7 @@ def train_verifier(
     if test:
         held = Samples.concat([collect_samples(d, [spec], every=every) for d in test])
         test_score = score_verifier(model, held)
-        info["test_datasets"] = [
-            {"path": str(d), "manifest_sha256": manifest_sha256(d)} for d in test
-        ]
+        info["test_datasets"] = _sources(test)
         info["test_score"] = test_score
     model = PersonVerifier(model.spec, model.mean, model.scale, model.coef, model.intercept, info)
     model.save(output)
